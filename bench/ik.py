@@ -81,7 +81,7 @@ def run_ours(nao, params, solver, walk, q0, profile=False, trace=None):
         if prof:
             prof.enable()
         t0 = time.perf_counter()
-        res = ik.solve(q, targets)
+        res = ik.solve(q, targets, steps=params.sample_iterations)   # as PikStream
         times[k] = time.perf_counter() - t0
         if prof:
             prof.disable()

@@ -15,6 +15,21 @@ preview:                   # Kajita's preview controller, eq. 2.137
   q_x: 0.0                 # Q_x (times the 3x3 identity)
   r: 1.0e-6                # R
   horizon: 160             # N_L samples (1.6 s at T = 0.01 s)
+  # The second preview controller (stage 2, on the ZMP deviation, Fig. 3.6) is the first one
+  # with two changes (ours; the seed uses the same controller twice):
+  r_correction: 1.0e-9     # its R. The model error it cancels jumps by ~30 mm within 1-2
+                           # samples at every lift-off and touch-down (the swing leg's
+                           # acceleration steps, eq. 3.17); R = 1e-6 spreads the correction over
+                           # ~10 samples and leaves 11 mm of it (1e-7: 7 mm, 1e-8: 2.6 mm,
+                           # 1e-9: 0.4 mm, linear prediction on the forward walk's error)
+  correction_inertia: 0.43 # kappa: its cart-table height is z_c (1 + kappa). The PIK moves the
+                           # CoM by rotating the body, so a CoM correction carries centroidal
+                           # angular momentum L_G = kappa M z_c c_dot, and its multibody ZMP
+                           # moves by c - z_c (1 + kappa) c_ddot / g (eq. 2.120 with L_G), not
+                           # the cart-table's c - z_c c_ddot / g: with kappa = 0 stage 2
+                           # overshoots by ~40 %. 0.43 = the PIK's own ratio at the still stance
+                           # (test_pattern.py derives it from the centroidal momentum matrix;
+                           # 0.41-0.47 along the forward walk)
 
 timing:
   t_ss: 0.6                # single support (s), ch. 4
@@ -46,6 +61,16 @@ ik:
   warm_gain: 1.0           # gain when warm-started from the previous sample (ours): full Newton
                            # steps, 1-2 iterations per sample instead of ~5 at 0.5
   try_max: 500             # Try_max: iterations per sample at most, ch. 4
+  sample_iterations: 1     # a walk sample (warm-started, PikStream) takes exactly this many
+                           # full Newton steps, with no tolerance test (ours, instead of the
+                           # cvTol/cvdTol loop of Alg. 2.3/2.4): the residual is then a smooth
+                           # O(|target motion|^2) function of the targets (<= 0.2 mm, 0.5 mrad
+                           # along the seed's walks), where a loop stopping at a tolerance leaves
+                           # a residual that jumps whenever a sample takes one step more, which
+                           # the multibody ZMP (second differences of q) turns into ~10 mm spikes;
+                           # and online = offline cannot hinge on a tolerance test. 0 = the loop.
+  sample_tolerance_scale: 5.0  # ... after them the loop goes on only if a task is beyond this
+                           # times its tol_* (0.5 mm, 5 mrad; never along the seed's walks)
   step_tolerance: 1.0e-7   # a sample steps at least once unless its total error is below this
                            # (ours): no 0.1 mm stop-and-go saw-tooth, which the multibody ZMP
                            # (q_ddot) would amplify to centimetres

@@ -153,6 +153,50 @@ def test_warm_started_walk_like_sequence_takes_few_iterations(nao, stance, solve
         assert_within_limits(nao, q)
 
 
+def _walk_like_targets(base, k):
+    """A CoM shift and a left-foot swing moving ~1 mm per sample, smooth in k."""
+    lift = base.feet["left"]
+    u = 0.5 - 0.5 * np.cos(np.pi * min(k, 40) / 40.0)
+    left = pin.SE3(lift.rotation, lift.translation + [0.03 * u, 0.0, 0.02 * np.sin(np.pi * u)])
+    return IKTargets(com=base.com + [0.0, -0.03 * u, 0.0], support_side="right",
+                     feet={"right": base.feet["right"], "left": left},
+                     gaze=(base.gaze[0] + 0.1 * np.sin(2 * np.pi * k / 60), base.gaze[1]))
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_fixed_steps_per_sample_leave_a_smooth_residual(nao, stance, solver):
+    """``steps`` = params.sample_iterations (the walk's PikStream): exactly that many Newton
+    steps per sample, no tolerance test, so the residual (after a step: O(|target motion|^2))
+    is a smooth function of the sample. Its second difference, which the multibody ZMP sees
+    as acceleration (eqs. 2.120-2.121, q_ddot ~ Delta^2 q / T^2), stays ~1e-7 m, where a loop
+    that stops at the 0.1 mm tolerance lets it jump by up to that much."""
+    ik = PrioritizedIK(nao, solver=solver, posture=stance)
+    base = targets_of(nao, stance)
+    q, com_err = stance, []
+    for k in range(41):
+        t = _walk_like_targets(base, k)
+        res = ik.solve(q, t, steps=1)
+        q = res.q
+        assert res.iterations == 1 and res.converged, (k, res)
+        v = fk(nao, q)
+        com_err.append(v["com"] - t.com)
+        acc = accuracy(nao, q, t)
+        assert max(acc["com_mm"], acc["left_mm"], acc["right_mm"]) <= 0.5
+    second = np.diff(np.array(com_err), n=2, axis=0)
+    assert np.abs(second).max() < 1e-6, np.abs(second).max()
+
+
+def test_fixed_steps_fall_back_to_the_loop_far_from_the_target(nao, stance):
+    """A target far from q (5 cm): one step is not enough, the seed's loop goes on until the
+    scaled tolerance (params.sample_tolerance_scale x tol_*) is met."""
+    ik = PrioritizedIK(nao, FAR, posture=stance)
+    base = targets_of(nao, stance)
+    t = IKTargets(base.com + [0.0, -0.05, 0.0], "right", base.feet, base.gaze)
+    res = ik.solve(stance, t, steps=1)
+    assert res.converged and res.iterations > 1
+    assert accuracy(nao, res.q, t)["com_mm"] <= 5 * 1e3 * FAR.tol_position
+
+
 # ---------------------------------------------------------------------------- priorities ------
 def _step(ik, q, t):
     ik.stack.set_targets(t)

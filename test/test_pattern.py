@@ -41,12 +41,46 @@ def _rnea_zmp(model, data, q, v, a):
 
 
 def test_stage2_cuts_the_multibody_zmp_error(walk):
-    # The issue's target is a 5x lower max; we reach ~3x on the rms and ~2x on the max (the
-    # remaining peaks sit at lift-off and touch-down, see README). Pin what is reached.
+    """The issue's target: stage 2 cuts the max multibody-ZMP error against ZMP_pc >= 5x (the
+    rms ~10x), up to the last sample (stage 2 runs one sample past the end, so the central
+    difference there sees the standing robot, not a padded copy)."""
     e1 = np.linalg.norm(walk.stages[0].zmp_real - walk.zmp_pc, axis=1)
     e2 = np.linalg.norm(walk.stages[1].zmp_real - walk.zmp_pc, axis=1)
-    assert np.sqrt(np.mean(e2**2)) * 2.5 <= np.sqrt(np.mean(e1**2)), (e1, e2)
-    assert e2.max() * 1.4 <= e1.max(), (e1.max(), e2.max())
+    assert np.sqrt(np.mean(e2**2)) * 8.0 <= np.sqrt(np.mean(e1**2)), (e1, e2)
+    assert e2.max() * 5.0 <= e1.max(), (e1.max(), e2.max())
+    assert e2[-20:].max() < 1e-3
+
+
+def test_correction_inertia_is_the_piks_own_angular_momentum_ratio(nao):
+    """params preview.correction_inertia = kappa, derived here from the model: one PIK step
+    that moves the CoM of the still stance by dc (feet, gaze held) gives a velocity v whose
+    centroidal momentum (pinocchio's A_g, independent of the IK) is P = M dc and L_G; the
+    multibody ZMP of that motion moves by c - (z_c / g) c_ddot - L_G_dot / (M g) (eq. 2.120
+    with L = c x P + L_G), i.e. z_c (1 + kappa) c_ddot / g with kappa = L_G,y / (M z_c dc_x)
+    along x and -L_G,x / (M z_c dc_y) along y."""
+    from wpg_core.ik import IKTargets
+    from wpg_core.pattern import sole_pose, start_configuration
+    params = load_pattern_params()
+    generator = PatternGenerator(nao, params)
+    feet = {"right": np.array([0.0, -0.05, 0.0, 0.0]), "left": np.array([0.0, 0.05, 0.0, 0.0])}
+    q = start_configuration(nao, generator.ik, params, feet, LANDMARK)
+    model, data = nao.model, nao.model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    c = pin.centerOfMass(model, data, q)
+    R = data.oMf[nao.frame_id["head"]].rotation
+    gaze = (np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)))
+    mass, z_c = data.mass[0], params.com_height - params.zmp_height
+    kappa = []
+    for axis in (0, 1):
+        dc = np.zeros(3)
+        dc[axis] = 1e-4
+        t = IKTargets(c + dc, "right", {s: sole_pose(feet[s]) for s in feet}, gaze)
+        res = generator.ik.solve(q, t, steps=1, try_max=1, velocity_dt=0.0)
+        h = pin.computeCentroidalMomentum(model, data, q, pin.difference(model, q, res.q))
+        np.testing.assert_allclose(h.linear / mass, dc, atol=2e-6)      # the step moved the CoM
+        kappa.append(h.angular[1] / (mass * z_c * dc[0]) if axis == 0
+                     else -h.angular[0] / (mass * z_c * dc[1]))
+    assert np.mean(kappa) == pytest.approx(params.preview.correction_inertia, abs=0.03), kappa
 
 
 def test_final_zmp_recomputed_by_rnea_matches_and_stays_in_support(walk, nao):

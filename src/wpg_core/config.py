@@ -30,6 +30,8 @@ class PreviewParams:
     q_x: float = 0.0
     r: float = 1.0e-6
     horizon: int = 160
+    r_correction: float = 1.0e-6
+    correction_inertia: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,8 @@ class IKParams:
     step_tolerance: float = 1.0e-7
     velocity_dt: float = 0.01
     cvd_rel: float = 1.0e-3
+    sample_iterations: int = 0
+    sample_tolerance_scale: float = 5.0
 
 
 @dataclass(frozen=True)

@@ -84,7 +84,10 @@ def summarize(result, nao: NaoModel) -> dict:
         "foot_placement_error_max": placement,
         "ik_converged_fraction": float(np.mean(final.converged)),
         "ik_iterations_mean": float(np.mean(final.iterations)),
+        # per PIK sample solved (a stage also solves its run-up and run-out samples, see
+        # wpg_core.pattern.generate), the multibody ZMP of the stage included
         "compute_time_per_sample_ms": {
-            f"stage{i + 1}": 1e3 * s.compute_time / n for i, s in enumerate(result.stages)},
+            f"stage{i + 1}": 1e3 * s.compute_time / (getattr(s, "solved", 0) or len(s.q))
+            for i, s in enumerate(result.stages)},
     }
     return summary

@@ -32,7 +32,7 @@ import numpy as np
 
 from .config import PatternParams
 from .footsteps import Footstep, FootstepPlan
-from .preview import PreviewController, preview_gains_from, rest_error_sum
+from .preview import PreviewController, PreviewGains, preview_gains, preview_gains_from, rest_error_sum
 from .swing import feet_trajectories
 from .zmp_reference import build_timeline, phase_kinds, support_sides, zmp_reference
 
@@ -170,6 +170,7 @@ class OnlinePattern:
         self.params = params
         self.schedule = WalkSchedule(params, stance)
         self.gains = preview_gains_from(params, gravity)
+        self.gains2 = correction_gains(params, gravity)
         self.horizon = params.preview.horizon
         state = np.zeros((3, 2))
         state[0] = self.schedule.sample(0).zmp_ref
@@ -217,7 +218,7 @@ class OnlinePattern:
             raise RuntimeError(f"stage 2 at sample {k} needs ZMP_real1 of samples {missing[0]}…")
         delta = np.array([self._stage1[j].zmp_pc - self._zmp_real1[j] for j in ks])
         if self.stage2 is None:
-            self.stage2 = rest_controller(self.gains, delta[0])
+            self.stage2 = rest_controller(self.gains2, delta[0])
         correction = self.stage2.state[0]
         self.stage2.step(delta)
         s1 = self._stage1.pop(k)
@@ -226,6 +227,15 @@ class OnlinePattern:
         com = s1.com.copy()
         com[:2] += correction
         return Stage2Sample(s1.targets, com, s1.com)
+
+
+def correction_gains(params: PatternParams, gravity: float) -> PreviewGains:
+    """Gains of the second preview controller (stage 2, on the ZMP deviation): the first
+    one's with R = ``preview.r_correction``."""
+    p = params.preview
+    return preview_gains(params.sample_time,
+                         (params.com_height - params.zmp_height) * (1.0 + p.correction_inertia),
+                         gravity, p.q_e, p.q_x, p.r_correction, p.horizon)
 
 
 def rest_controller(gains, zmp) -> PreviewController:

@@ -17,7 +17,16 @@ Departure from the seed: the seed writes the stage-2 input as ``p_ref − p_real
 multibody ZMP is that plus the model error d = ZMP_real1 − ZMP_pc; cancelling d needs
 ZMP_pc(ΔCoM) = ZMP_pc − ZMP_real1. With ``p_ref`` instead, stage 2 would also try to cancel the
 preview lag of stage 1, which is not a model error. The two differ by ZMP_pc − ZMP_ref (mm).
-"""
+
+Departure from the seed (same controller twice): the second preview controller has its own R
+(``preview.r_correction`` = 1e-9 instead of 1e-6) and cart-table height z_c (1 + κ)
+(``preview.correction_inertia`` κ = 0.43), see params/pattern.yaml. The model error jumps by
+~30 mm within 1–2 samples at every lift-off and touch-down (the cubic swing's acceleration
+steps, eqs. 3.17–3.18, carried by the swing leg's angular momentum); R = 1e-6 spreads the
+correction over ~10 samples. And the PIK realises a CoM correction by rotating the body, whose
+centroidal angular momentum L_G ≈ κ M z_c ċ moves the multibody ZMP by another κ (eq. 2.120);
+with κ = 0 stage 2 overshoots by ~40 % (stage-2 max error 11 mm → 5 mm on the forward walk).
+
 
 from __future__ import annotations
 
@@ -33,6 +42,7 @@ from .footsteps import FootstepPlan, FootstepTable, plan_from_table, validate_pl
 from .gaze import gaze_angles
 from .ik import IKTargets, PrioritizedIK, initial_configuration
 from .model import NaoModel
+from .online import correction_gains
 from .preview import PreviewGains, preview_batch, preview_gains_from, rest_error_sum
 from .swing import feet_trajectories
 from .zmp_estimation import multibody_zmp_trajectory
@@ -40,6 +50,7 @@ from .zmp_reference import (Timeline, build_timeline, phase_kinds, support_sides
                             zmp_reference)
 
 SIDES = ("right", "left")
+FIXED_POINT = 1.0e-12     # a standing sample that moves no coordinate by more is the still stance
 
 #: progress(stage_label, done, total)
 Progress = Callable[[str, int, int], None]
@@ -55,6 +66,9 @@ class StageResult:
     iterations: np.ndarray     # (K,) PIK iterations per sample
     converged: np.ndarray      # (K,) bool
     compute_time: float        # s, PIK + multibody ZMP
+    solved: int = 0            # PIK samples solved (the stage's samples plus its run-up and
+                               # run-out, see generate); 0 = unknown (then len(q))
+    pik_time: float = 0.0      # s, in the PIK solves alone
 
 
 @dataclass
@@ -91,6 +105,7 @@ class PikStream:
     def __init__(self, nao: NaoModel, ik: PrioritizedIK, q_start: np.ndarray):
         self.nao, self.ik = nao, ik
         self.q = np.array(q_start, dtype=float)
+        self.q_before = self.q.copy()
         self._data = nao.model.createData()
         self._head = nao.frame_id["head"]
 
@@ -101,7 +116,8 @@ class PikStream:
         targets = IKTargets(com=np.asarray(com, dtype=float), support_side=support,
                             feet={s: sole_pose(feet[s]) for s in SIDES},
                             gaze=tuple(float(a) for a in gaze_angles(head, landmark)))
-        res = self.ik.solve(self.q, targets)
+        res = self.ik.solve(self.q, targets, steps=self.ik.params.sample_iterations)
+        self.q_before = self.q
         self.q = res.q
         return res
 
@@ -134,7 +150,9 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
     com = np.array([mid[0], mid[1], params.com_height])
     stream = PikStream(nao, ik, q0)
     for _ in range(max_samples):
-        if stream.solve(com, "right", feet, landmark).iterations == 0:
+        res = stream.solve(com, "right", feet, landmark)
+        if res.iterations == 0 or np.abs(stream.q - stream.q_before).max() <= FIXED_POINT:
+            stream.q_before = stream.q
             return stream.q
     raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK samples")
 
@@ -147,6 +165,7 @@ class PatternGenerator:
         self.params = params
         self.ik = PrioritizedIK(nao, params.ik, solver=solver)
         self.gains: PreviewGains = preview_gains_from(params, nao.gravity)
+        self.gains2: PreviewGains = correction_gains(params, nao.gravity)
 
     # -- stages ---------------------------------------------------------------------------
     def plan(self, table: FootstepTable) -> FootstepPlan:
@@ -170,9 +189,11 @@ class PatternGenerator:
             qs[k], iterations[k], converged[k] = res.q, res.iterations, res.converged
             if progress is not None and (k % step == 0 or k == n - 1):
                 progress(label, k + 1, n)
+        t_pik = time.perf_counter() - t0
         zmp_real = walk_zmp(self.nao, qs, self.params.sample_time, self.params.zmp_height)
         return StageResult(com=com, q=qs, zmp_real=zmp_real, iterations=iterations,
-                           converged=converged, compute_time=time.perf_counter() - t0)
+                           converged=converged, compute_time=time.perf_counter() - t0,
+                           solved=n, pik_time=t_pik)
 
     def generate(self, table: FootstepTable, landmark=None, stages: int = 2,
                  progress: Progress | None = None) -> WalkResult:
@@ -223,10 +244,10 @@ class PatternGenerator:
             h = self.gains.horizon
             rest = np.zeros((3, 2))
             rest[0] = delta[0]
-            correction = preview_batch(self.gains,
+            correction = preview_batch(self.gains2,
                                        np.vstack([np.repeat(delta[:1], h, axis=0), delta]),
-                                       rest, rest_error_sum(self.gains, delta[0]))
-            correction_com = correction.com[h:h + n]
+                                       rest, rest_error_sum(self.gains2, delta[0]))
+            correction_com = correction.com[h:h + n + 1]
         result.stages.append(_truncate(s1, n))
 
         if stages == 2:
@@ -241,14 +262,17 @@ class PatternGenerator:
             # standing on the first soles (support 'right', as wpg_core.online stands), exactly
             # as the pik_stage2 node does; those samples are dropped from the result.
             pre_com = first.com[:1] + correction.com[:h]
-            feet_pre = {s: np.vstack([np.repeat(feet[s][:1], h, axis=0), feet[s]])
+            # It also runs one sample past the end (the robot keeps standing, as online), so
+            # that the central difference of ZMP_real2 at the last sample sees the real next
+            # configuration, not a padded copy (which would fake a stop: up to 12 mm).
+            feet_pre = {s: np.vstack([np.repeat(feet[s][:1], h, axis=0), feet_ext[s][:n + 1]])
                         for s in SIDES}
             support_pre = np.concatenate([np.repeat(np.array(["right"], dtype=support.dtype),
-                                                    h), support])
+                                                    h), support_ext[:n + 1]])
             s2 = self._pik_stage("stage 2", ik2,
-                                 np.vstack([pre_com, first.com[:n] + correction_com]), feet_pre,
-                                 support_pre, landmark, q0_2, progress)
-            s2 = _drop_first(s2, h, self.nao, p)
+                                 np.vstack([pre_com, first.com[:n + 1] + correction_com]),
+                                 feet_pre, support_pre, landmark, q0_2, progress)
+            s2 = _truncate(_drop_first(s2, h, self.nao, p), n)
             result.stages.append(s2)
         result.compute_time = time.perf_counter() - t_start
         return result
@@ -258,7 +282,8 @@ def _truncate(stage: StageResult, n: int) -> StageResult:
     """The first n samples of a stage (stage 1 runs past the walk's end, see generate)."""
     return StageResult(com=stage.com[:n], q=stage.q[:n], zmp_real=stage.zmp_real[:n],
                        iterations=stage.iterations[:n], converged=stage.converged[:n],
-                       compute_time=stage.compute_time)
+                       compute_time=stage.compute_time, solved=stage.solved,
+                       pik_time=stage.pik_time)
 
 
 def _drop_first(stage: StageResult, h: int, nao: NaoModel, params) -> StageResult:
@@ -268,4 +293,5 @@ def _drop_first(stage: StageResult, h: int, nao: NaoModel, params) -> StageResul
     zmp = walk_zmp(nao, q, params.sample_time, params.zmp_height)[1:]
     return StageResult(com=stage.com[h:], q=stage.q[h:], zmp_real=zmp,
                        iterations=stage.iterations[h:], converged=stage.converged[h:],
-                       compute_time=stage.compute_time)
+                       compute_time=stage.compute_time, solved=stage.solved,
+                       pik_time=stage.pik_time)

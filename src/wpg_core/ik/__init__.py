@@ -31,6 +31,18 @@ differences (the multibody ZMP, eqs. 2.120-2.121, uses q_ddot) turn into centime
 Newton step the residual is a smooth O(|target motion|^2) function of the targets. A sample with
 0 iterations is thus a fixed point of the stack (up to 1e-7).
 
+Fixed steps along a walk (ours; departs from Alg. 2.3/2.4's stop at cvTol): a walk sample
+(``solve(..., steps=params.sample_iterations)``, what :class:`wpg_core.pattern.PikStream` does)
+takes exactly that many full Newton steps (1), with no tolerance test, from the previous
+sample's solution. A loop that stops when the error is within tolerance leaves a residual that
+jumps whenever a sample needs one step more (0.1 mm at 1e-4 m tolerance); the multibody ZMP
+differentiates q twice at T = 0.01 s, so that is up to 1 m/s^2 of acceleration noise, ~10 mm of
+ZMP spikes (seen in stage 2 of the forward walk), and online = offline would hinge on a
+floating-point tolerance test. One step leaves the Newton residual O(|target motion|^2), a
+smooth function of the targets (<= 0.2 mm, 0.5 mrad along the seed's walks). Only if a task
+is then beyond ``sample_tolerance_scale`` x its tolerance (never along those walks: a far
+target) does the loop below go on.
+
 Joint velocity limits (ours, not in the seed): a warm-started sample may move each joint by at
 most velocity_limit * ``velocity_dt`` (the sample time), a hard bound like the joint limits. The
 min-norm CoM step otherwise flicks the arms when the support leg is nearly straight (z_c = 0.27
@@ -121,17 +133,24 @@ class PrioritizedIK:
         self.stack.q_ref = (q_ref[7:] if q_ref.shape == (self.nao.model.nq,) else q_ref).copy()
 
     def solve(self, q0: np.ndarray, targets: IKTargets, gain: float | None = None,
-              try_max: int | None = None, velocity_dt: float | None = None) -> IKResult:
+              try_max: int | None = None, velocity_dt: float | None = None,
+              steps: int = 0) -> IKResult:
         """Iterate the stack from ``q0`` (warm start: the previous sample's solution).
 
         ``velocity_dt`` (default ``params.velocity_dt``): the joints move at most
         velocity_limit * velocity_dt from q0 in this call (0: no velocity bound, e.g. for a
         target far from q0).
+
+        ``steps`` > 0 (a walk's samples, :class:`wpg_core.pattern.PikStream`): exactly that
+        many steps, no tolerance test; then the seed's loop below goes on only if a task is
+        still beyond ``sample_tolerance_scale`` times its tolerance (see the module docstring:
+        fixed steps). ``converged`` is then: within that scaled tolerance.
         """
         p, nao, stack = self.params, self.nao, self.stack
         gain = p.warm_gain if gain is None else gain
         velocity_dt = p.velocity_dt if velocity_dt is None else velocity_dt
         try_max = p.try_max if try_max is None else try_max
+        scale = p.sample_tolerance_scale if steps > 0 else 1.0
         model = nao.model
         q = np.array(q0, dtype=float)
         q[7:] = np.clip(q[7:], nao.lower, nao.upper)
@@ -143,18 +162,21 @@ class PrioritizedIK:
         k = 0
         stack.update(q, gain)
         while True:
-            if stack.converged() and (k > 0 or stack.total_error <= p.step_tolerance):
+            if k < steps:
+                pass                          # fixed steps: no branch on the error
+            elif stack.converged(scale) and (k > 0 or stack.total_error <= p.step_tolerance):
                 converged = True
                 break
-            E = stack.total_error
-            if E < best * (1.0 - p.cvd_rel):
-                best, since_best = E, 0
             else:
-                since_best += 1
-            if (k >= try_max or abs(prev - E) < p.cvd_tol                 # seed's cvdTol
-                    or since_best >= STALL_AFTER):                        # no progress
-                converged = False
-                break
+                E = stack.total_error
+                if E < best * (1.0 - p.cvd_rel):
+                    best, since_best = E, 0
+                else:
+                    since_best += 1
+                if (k >= max(try_max, steps) or abs(prev - E) < p.cvd_tol     # seed's cvdTol
+                        or since_best >= STALL_AFTER):                        # no progress
+                    converged = False
+                    break
             prev = stack.total_error
             x = self.solver.step(stack)
             if not np.all(np.isfinite(x)):

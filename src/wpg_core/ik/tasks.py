@@ -267,9 +267,9 @@ class TaskStack:
             C_col, d_col = self.collision.rows(self.data, compute=False)   # eq. 3.9
         return C_bal, d_bal, C_col, d_col
 
-    def converged(self) -> bool:
-        """Every task of Table 4-2 within its own tolerance (see IKParams.tol_*)."""
-        return bool((self._sq <= self._tol2).all())
+    def converged(self, scale: float = 1.0) -> bool:
+        """Every task of Table 4-2 within ``scale`` times its own tolerance (IKParams.tol_*)."""
+        return bool((self._sq <= (scale * scale) * self._tol2).all())
 
     @property
     def errors(self) -> dict[str, float]:
