@@ -26,7 +26,7 @@ steps, eqs. 3.17–3.18, carried by the swing leg's angular momentum); R = 1e-6 
 correction over ~10 samples. And the PIK realises a CoM correction by rotating the body, whose
 centroidal angular momentum L_G ≈ κ M z_c ċ moves the multibody ZMP by another κ (eq. 2.120);
 with κ = 0 stage 2 overshoots by ~40 % (stage-2 max error 11 mm → 5 mm on the forward walk).
-
+"""
 
 from __future__ import annotations
 
