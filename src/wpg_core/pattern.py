@@ -106,13 +106,11 @@ class PikStream:
         self.nao, self.ik = nao, ik
         self.q = np.array(q_start, dtype=float)
         self.q_before = self.q.copy()
-        self._data = nao.model.createData()
         self._head = nao.frame_id["head"]
 
     def solve(self, com: np.ndarray, support: str, feet: dict[str, np.ndarray],
               landmark: np.ndarray):
-        pin.framesForwardKinematics(self.nao.model, self._data, self.q)
-        head = self._data.oMf[self._head].translation
+        head = self.ik.stack.frame_translation(self.q, self._head)
         targets = IKTargets(com=np.asarray(com, dtype=float), support_side=support,
                             feet={s: sole_pose(feet[s]) for s in SIDES},
                             gaze=tuple(float(a) for a in gaze_angles(head, landmark)))

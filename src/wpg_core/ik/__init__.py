@@ -153,7 +153,7 @@ class PrioritizedIK:
         scale = p.sample_tolerance_scale if steps > 0 else 1.0
         model = nao.model
         q = np.array(q0, dtype=float)
-        q[7:] = np.clip(q[7:], nao.lower, nao.upper)
+        q[7:] = np.minimum(np.maximum(q[7:], nao.lower), nao.upper)
         stack.set_targets(targets)
         stack.set_start(q, velocity_dt)
         coupled = nao.couple_hip_yaw_pitch
@@ -179,7 +179,7 @@ class PrioritizedIK:
                     break
             prev = stack.total_error
             x = self.solver.step(stack)
-            if not np.all(np.isfinite(x)):
+            if not np.isfinite(x).all():
                 converged = False
                 break
             if coupled:                       # level 0, to the last bit: same rate, same angle
@@ -189,7 +189,8 @@ class PrioritizedIK:
             alpha = gain
             for _ in range(BACKTRACK):
                 q_new = pin.integrate(model, q, alpha * x)           # eq. 2.50
-                q_new[7:] = np.clip(q_new[7:], *stack.bounds)    # QP round-off (1e-9) only
+                lo, hi = stack.bounds                        # QP round-off (1e-9) only
+                q_new[7:] = np.minimum(np.maximum(q_new[7:], lo), hi)
                 if coupled:
                     q_new[self._hips[1]] = q_new[self._hips[0]]
                 stack.update(q_new, gain)

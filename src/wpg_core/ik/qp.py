@@ -131,6 +131,8 @@ class CascadeQPSolver:
         for r in ROWS.values():
             self._blockdiag[r, r] = 1.0
         self._starts = np.array([r.start for r in ROWS.values()])
+        self._level_of_group = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0],
+                                         [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
         self._row_level = np.concatenate([np.full(r.stop - r.start, b)
                                           for b, r in enumerate(ROWS.values())])
 
@@ -226,7 +228,8 @@ class CascadeQPSolver:
         L = (qr[k0:m, k0:m] * self._upper).T                          # task rows/cols of R^T
         LbdT = (L * self._blockdiag).T
         K = LbdT @ L
-        lam = self.lam + self.adaptive * np.add.reduceat(e * e, self._starts)
+        sq = stack._sq        # squared error norms: com, sup p, sup R, flo p, flo R, gaze
+        lam = self.lam + self.adaptive * (sq @ self._level_of_group)
         K.flat[::K.shape[0] + 1] += lam[self._row_level]
         y = self._y
         y[k0:], info = lapack.dgesv(K, LbdT @ e)[2:]

@@ -207,7 +207,7 @@ class TaskStack:
         warm start of a sample is the last configuration evaluated in the sample before).
         """
         model, data, A, e = self.model, self.data, self.A, self.e
-        if self._q_kin is None or not np.array_equal(q, self._q_kin):
+        if self._q_kin is None or (q != self._q_kin).any():
             pin.computeJointJacobians(model, data, q)                  # FK + joint Jacobians
             pin.updateFramePlacements(model, data)
             A[0:3] = pin.jacobianCenterOfMass(model, data, False)      # eq. 3.13
@@ -247,6 +247,16 @@ class TaskStack:
         sq = np.add.reduceat(e * e, _NORM_GROUPS)
         self._sq = sq
         self.total_error = math.sqrt(sq.sum())      # Alg. 2.4 line 3 (posture excluded)
+
+    def frame_translation(self, q: np.ndarray, fid: int) -> np.ndarray:
+        """World position of frame ``fid`` at ``q``: from the last kinematics if they were at
+        ``q`` (the previous sample's solution, always, along a walk), else by FK."""
+        if self._q_kin is None or (q != self._q_kin).any():
+            data = self.model.createData() if not hasattr(self, "_fk_data") else self._fk_data
+            self._fk_data = data
+            pin.framesForwardKinematics(self.model, data, q)
+            return data.oMf[fid].translation.copy()
+        return self.data.oMf[fid].translation.copy()
 
     @property
     def levels(self) -> list[Level]:
