@@ -30,6 +30,7 @@ with κ = 0 stage 2 overshoots by ~40 % (stage-2 max error 11 mm → 5 mm on the
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -146,13 +147,23 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
     mid = 0.5 * (np.asarray(feet["left"], dtype=float)[:2] + np.asarray(feet["right"],
                                                                          dtype=float)[:2])
     com = np.array([mid[0], mid[1], params.com_height])
-    stream = PikStream(nao, ik, q0)
-    for _ in range(max_samples):
-        res = stream.solve(com, "right", feet, landmark)
-        if res.iterations == 0 or np.abs(stream.q - stream.q_before).max() <= FIXED_POINT:
-            stream.q_before = stream.q
-            return stream.q
-    raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK samples")
+    # The fixed point (every task met, the posture error orthogonal to the tasks' null space)
+    # does not depend on posture_gain, only the rate does (1 - gain per step: ~500 samples at
+    # 0.05): a PIK with gain 0.5 gets close first, then ``ik`` itself settles it.
+    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=0.5),
+                         solver=ik.solver_name, posture=q0)
+    q = q0
+    for stage_ik in (fast, ik):
+        stream = PikStream(nao, stage_ik, q)
+        for _ in range(max_samples):
+            res = stream.solve(com, "right", feet, landmark)
+            if res.iterations == 0 or np.abs(stream.q - stream.q_before).max() <= FIXED_POINT:
+                break
+        else:
+            raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK "
+                               "samples")
+        q = stream.q
+    return q
 
 
 class PatternGenerator:
