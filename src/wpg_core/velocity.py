@@ -1,0 +1,128 @@
+"""Velocity walking: a twist (forward, side, turn rate) -> the next footsteps, within step limits.
+
+The interface NAO users know from naoqi's ``moveToward`` and ROS walkers' ``/cmd_vel``. The
+mid-stance frame M (CONTRACT.md) is to move by the twist over one step period T_step = T_ss + T_ds:
+
+    d = (v_x T_step, v_y T_step, ω T_step), each clipped to the per-step limits
+        (max_forward / max_backward, max_lateral, max_turn of :class:`~wpg_core.planner.PlannerLimits`).
+
+Step i of swing side σ (+1 left, −1 right) moves M to M' = M ⊕ d and lands the swing sole at
+
+    M' ⊕ (0, σ (sep/2 + o_y), σ o_θ),   o_y = max(σ d_y, 0),  o_θ = max(σ d_θ, 0).
+
+A step of the foot on the side of the motion *opens* (the soles spread by 2|d_y| and splay by
+2|d_θ| for one step), the next one *closes* (the feet come back to ``sep`` apart and parallel), so
+M advances by d on every step and across the support sole the origins stay at least
+``sep``·cos d_θ apart (never crossing) — the omnidirectional scheme of RoboCup walkers. Forward motion is shared by both steps (the swing
+sole lands d_x ahead of the support sole on a straight walk, as in the seed's tables).
+
+``twist_steps`` returns ``n_steps`` such steps followed by the steps that bring the feet side
+by side, so every plan ends in a still stance: if the twist stream stops, the robot stops.
+A zero twist gives only the closing steps (none if the feet already stand side by side).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .footsteps import Footstep, FootstepError, other, wrap_angle
+
+#: Below this per-step motion (m, rad) a component counts as zero.
+STILL = 1e-6
+
+
+@dataclass(frozen=True)
+class Twist:
+    """A velocity command in the mid-stance frame: m/s forward and left, rad/s yaw rate."""
+
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0
+
+    def __post_init__(self):
+        for name in ("vx", "vy", "wz"):
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise FootstepError(f"twist {name} = {v} is not finite")
+
+    @property
+    def is_zero(self) -> bool:
+        return max(abs(self.vx), abs(self.vy), abs(self.wz)) <= STILL
+
+
+def step_motion(twist: Twist, step_period: float, limits) -> np.ndarray:
+    """d = twist · T_step clipped to the per-step limits: (d_x, d_y, d_θ) of M per step."""
+    d = np.array([twist.vx, twist.vy, twist.wz]) * step_period
+    d[0] = np.clip(d[0], -limits.max_backward, limits.max_forward)
+    d[1] = np.clip(d[1], -limits.max_lateral, limits.max_lateral)
+    d[2] = np.clip(d[2], -limits.max_turn, limits.max_turn)
+    d[np.abs(d) <= STILL] = 0.0
+    return d
+
+
+def _mid(stance: dict[str, Footstep]) -> tuple[np.ndarray, float]:
+    left, right = stance["left"], stance["right"]
+    yaw = right.theta + 0.5 * float(wrap_angle(left.theta - right.theta))
+    return 0.5 * (left.position + right.position), yaw
+
+
+def _landing(side: str, mid, yaw: float, d, sep: float) -> tuple[Footstep, np.ndarray, float]:
+    """M' = M ⊕ d and the swing sole's landing pose on it (module docstring)."""
+    sigma = 1.0 if side == "left" else -1.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    mid2 = mid + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+    yaw2 = yaw + d[2]
+    lat = sigma * (0.5 * sep + max(sigma * d[1], 0.0))
+    turn = sigma * max(sigma * d[2], 0.0)
+    c2, s2 = math.cos(yaw2), math.sin(yaw2)
+    foot = Footstep(side, float(mid2[0] - s2 * lat), float(mid2[1] + c2 * lat),
+                    float(wrap_angle(yaw2 + turn)))
+    return foot, mid2, yaw2
+
+
+def closing_steps(stance: dict[str, Footstep], first: str, separation: float,
+                  tol: float = 1e-4) -> list[Footstep]:
+    """Steps that put the feet side by side (``separation`` apart, parallel): the ``first``
+    foot next to the other one; none if it already stands there (to ``tol`` m / rad)."""
+    support = stance[other(first)]
+    sigma = 1.0 if first == "left" else -1.0
+    target = support.compose(first, 0.0, sigma * separation, 0.0)
+    now = stance[first]
+    if (np.linalg.norm(now.position - target.position) <= tol
+            and abs(float(wrap_angle(now.theta - target.theta))) <= tol):
+        return []
+    return [target]
+
+
+def first_side(twist: Twist) -> str:
+    """The foot that opens first: towards the side motion, else towards the turn, else left."""
+    for v in (twist.vy, twist.wz):
+        if abs(v) > STILL:
+            return "left" if v > 0 else "right"
+    return "left"
+
+
+def twist_steps(stance: dict[str, Footstep], twist: Twist, step_period: float, limits,
+                n_steps: int, first: str | None = None) -> list[Footstep]:
+    """``n_steps`` steps of the twist from ``stance`` (then the closing steps).
+
+    ``first``: the foot that must step first (the one not supporting at a replanning
+    boundary); None: :func:`first_side`. A zero twist: only the closing steps.
+    """
+    if step_period <= 0.0:
+        raise FootstepError(f"step period {step_period} s must be > 0")
+    side = first or first_side(twist)
+    d = step_motion(twist, step_period, limits)
+    steps: list[Footstep] = []
+    stance = dict(stance)
+    if not twist.is_zero and np.any(d != 0.0):
+        mid, yaw = _mid(stance)
+        for _ in range(int(n_steps)):
+            foot, mid, yaw = _landing(side, mid, yaw, d, limits.separation)
+            steps.append(foot)
+            stance[side] = foot
+            side = other(side)
+    return steps + closing_steps(stance, side, limits.separation)
