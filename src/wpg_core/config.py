@@ -24,7 +24,12 @@ class ParamsError(ValueError):
 
 @dataclass(frozen=True)
 class PreviewParams:
-    """Weights and horizon of Kajita's preview controller (eq. 2.137)."""
+    """Weights and horizon of Kajita's preview controller (eq. 2.137).
+
+    ``r_correction`` and ``correction_inertia`` (κ) are the second (stage-2) controller's: its
+    own R and a cart-table height z_c (1 + κ), κ the CoM correction's share of centroidal
+    angular momentum (params/pattern.yaml explains both; pinned in test_pattern.py).
+    """
 
     q_e: float = 1.0
     q_x: float = 0.0
