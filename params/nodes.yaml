@@ -8,7 +8,10 @@ footstep_planner:
     pattern_params: ""
     model_params: ""
     margin_samples: 20       # a plan starts this many samples after the stage-1 frontier
-    max_forward: 0.05        # straight-then-turn planner limits (wpg_core.planner.PlannerLimits)
+    planning_lead_samples: 40  # a goal's search (worker thread) cuts the plan this much later
+    cmd_vel_steps: 4         # /cmd_vel: steps of the twist per plan (then the closing steps);
+                             # > (N_L T + margin) / (T_ss + T_ds) so a replan always comes in time
+    max_forward: 0.05        # step limits of the planner and /cmd_vel (wpg_core.planner.PlannerLimits)
     max_backward: 0.03
     max_lateral: 0.02
     max_turn: 0.15

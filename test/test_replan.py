@@ -23,10 +23,11 @@ PUBLISH_GOAL = textwrap.dedent(f"""
     rclpy.init()
     node = rclpy.create_node("replan_goal")
     pub = node.create_publisher(GOAL_POSE.type, GOAL_POSE.name, GOAL_POSE.qos)
-    deadline = time.monotonic() + 5.0
-    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+    deadline = time.monotonic() + 20.0
+    # the planner and the recorder (reliable, volatile: a message before matching is lost)
+    while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
-    time.sleep(0.5)        # let the subscriber match us too (reliable, volatile)
+    time.sleep(0.5)        # let the subscribers match us too
     pub.publish(pose_stamped_from_xytheta(*{NEW_GOAL!r}))
     while True:            # stay alive: the launcher treats an exited child as a fault
         time.sleep(0.2)

@@ -251,3 +251,92 @@ def joint_positions(msg: JointState, names: Sequence[str] = JOINT_NAMES) -> np.n
             raise ValueError(f"JointState.position[{k}] ({n}) is {v} (must be finite)")
         out[index[n]] = v
     return out
+
+
+# --------------------------------------------------------------------------- velocity
+
+def twist_from_msg(msg) -> np.ndarray:
+    """(v_x, v_y, ω_z) of a geometry_msgs/Twist (the mid-stance frame walks on the floor:
+    linear.z and angular.x/y must be 0)."""
+    v = _finite_vector([msg.linear.x, msg.linear.y, msg.angular.z], 3,
+                       "Twist (linear.x, linear.y, angular.z)")
+    for name, value in (("linear.z", msg.linear.z), ("angular.x", msg.angular.x),
+                        ("angular.y", msg.angular.y)):
+        if value != 0.0:
+            raise ValueError(f"Twist.{name} = {value}: a walk on the floor has only "
+                             "linear.x, linear.y and angular.z")
+    return v
+
+
+# --------------------------------------------------------------------------- obstacles
+# /wpg/obstacles is a visualization_msgs/MarkerArray (RViz and Foxglove draw it as it is):
+# a CYLINDER marker is a circle (pose.position = centre, scale.x = scale.y = diameter), a
+# LINE_STRIP marker a convex polygon (points = vertices, x, y); DELETEALL clears the set.
+
+def obstacle_markers(obstacles, stamp=0.0, frame_id: str = FRAME_WORLD, height: float = 0.3):
+    """MarkerArray of obstacles in the contract's file form
+    (``[{circle: {center: [x, y], radius: r}}, {polygon: [[x, y], ...]}]``)."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    out = MarkerArray()
+    clear = Marker(action=Marker.DELETEALL)
+    clear.header.frame_id = frame_id
+    out.markers.append(clear)
+    for i, item in enumerate(obstacles):
+        m = Marker(ns="obstacles", id=i, action=Marker.ADD)
+        m.header.stamp = to_time(stamp)
+        m.header.frame_id = frame_id
+        m.color.r, m.color.a = 0.8, 0.6
+        m.pose.orientation.w = 1.0
+        if "circle" in item:
+            cx, cy = _finite_vector(item["circle"]["center"], 2, f"obstacle {i} center")
+            r = float(item["circle"]["radius"])
+            m.type = Marker.CYLINDER
+            m.pose.position = Point(x=float(cx), y=float(cy), z=0.5 * height)
+            m.scale.x = m.scale.y = 2.0 * r
+            m.scale.z = height
+        else:
+            v = np.asarray(item["polygon"], dtype=float)
+            m.type = Marker.LINE_STRIP
+            m.scale.x = 0.01
+            m.points = [Point(x=float(x), y=float(y)) for x, y in
+                        _finite_vector(v.ravel(), None, f"obstacle {i} polygon").reshape(-1, 2)]
+            m.points.append(m.points[0])          # closed outline
+        out.markers.append(m)
+    return out
+
+
+def obstacles_from_markers(msg) -> list[dict]:
+    """The obstacles of a MarkerArray in the contract's file form (see :func:`obstacle_markers`).
+
+    Markers are applied in order: DELETEALL clears, ADD of a CYLINDER / LINE_STRIP / LINE_LOOP
+    adds or replaces (ns, id), DELETE removes (ns, id). Other marker types are refused.
+    """
+    from visualization_msgs.msg import Marker
+
+    shapes: dict[tuple[str, int], dict] = {}
+    for k, m in enumerate(msg.markers):
+        where = f"MarkerArray.markers[{k}]"
+        if m.header.frame_id not in ("", FRAME_WORLD):
+            raise ValueError(f"{where}: frame_id {m.header.frame_id!r} is not 'world'")
+        key = (m.ns, m.id)
+        if m.action == Marker.DELETEALL:
+            shapes.clear()
+        elif m.action == Marker.DELETE:
+            shapes.pop(key, None)
+        elif m.type == Marker.CYLINDER:
+            c = _finite_vector([m.pose.position.x, m.pose.position.y], 2, f"{where}.pose")
+            d = _finite_vector([m.scale.x, m.scale.y], 2, f"{where}.scale")
+            if not d[0] > 0.0 or abs(d[0] - d[1]) > 1e-9:
+                raise ValueError(f"{where}: a circle needs scale.x = scale.y > 0, got {d.tolist()}")
+            shapes[key] = {"circle": {"center": c.tolist(), "radius": 0.5 * float(d[0])}}
+        elif m.type in (Marker.LINE_STRIP, Marker.LINE_LOOP):
+            v = _finite_vector([c for p in m.points for c in (p.x, p.y)], None,
+                               f"{where}.points").reshape(-1, 2)
+            if len(v) > 3 and np.allclose(v[0], v[-1]):
+                v = v[:-1]                       # a closed outline repeats the first vertex
+            shapes[key] = {"polygon": v.tolist()}
+        else:
+            raise ValueError(f"{where}: type {m.type} is not an obstacle "
+                             "(CYLINDER for a circle, LINE_STRIP for a polygon)")
+    return list(shapes.values())

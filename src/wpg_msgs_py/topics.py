@@ -16,6 +16,7 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from .qos import CLOCK, GOAL, LATCHED, PIPELINE, STREAM
 
@@ -95,8 +96,11 @@ ZMP_REAL_STAGE1 = Topic("/wpg/zmp/real_stage1", PointStamped, PIPELINE,
                         "multibody ZMP of the stage-1 motion (ZMP_real1)")
 ZMP_MEASURED = Topic("/wpg/zmp/measured", PointStamped, STREAM,
                      "ZMP measured by the foot sensors (eqs. 2.112-2.115; zmp_estimator)")
+#: An input beyond the contract: obstacles on the floor for footstep_planner (latched, like a map).
+OBSTACLES = Topic("/wpg/obstacles", MarkerArray, LATCHED,
+                  "obstacles on the floor: CYLINDER markers (circles), LINE_STRIP (convex polygons)")
 INTERNAL_TOPICS: tuple[Topic, ...] = (STAGE1_TASKS, STAGE2_TASKS, STAGE1_JOINTS, STAGE1_BASE,
-                                      GAZE_TARGET, ZMP_REAL_STAGE1, ZMP_MEASURED)
+                                      GAZE_TARGET, ZMP_REAL_STAGE1, ZMP_MEASURED, OBSTACLES)
 BY_NAME: dict[str, Topic] = {t.name: t for t in (*TOPICS, *INTERNAL_TOPICS)}
 
 
