@@ -184,8 +184,10 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
             "non-finite" in text), text
         assert "holding the last safe posture" in text
         held = [joint_positions(c) for c in cmds[3:]]
+        last_good = joint_positions(cmds[2])
+        np.testing.assert_allclose(last_good, q0[7:], atol=1e-9)   # standing: (nearly) still
         for q in held:                                        # the last safe posture, held
-            np.testing.assert_array_equal(q, q0[7:])
+            np.testing.assert_array_equal(q, last_good)
         for c in cmds:
             q = joint_positions(c)
             assert np.all((q >= nao.lower) & (q <= nao.upper))
