@@ -25,6 +25,7 @@ costs:                 # in steps: a plain forward step costs `step`
   head_yaw: 3.0        # extra per rad of head yaw needed beyond the HeadYaw range, per step
 head_yaw_range: null   # rad, |HeadYaw| usable to look at the landmark; null: the HeadYaw joint
                        # limits of params/nao.yaml (+-120 deg, seed Appendix E)
-heuristic_weight: 2.0  # epsilon of weighted A* (the first ARA* iteration): cost <= epsilon * best
+heuristic_weight: 2.0
 max_expansions: 30000
 resolution: [0.02, 0.02, 0.1]   # lattice cell (m, m, rad) of the closed set
+estimate_weight: 1.0

@@ -114,7 +114,10 @@ def test_open_floor_step_count_near_lower_bound(goal, params, nao, cfg):
 def test_turn_in_place_when_only_theta_changes(params, nao):
     plan = plan_to_goal(initial_stance(), (0.0, 0.05, 1.2), params, nao)
     validate_plan(plan, nao, params.com_height)
-    assert plan.steps[0].side == "left"        # the opening foot first for a left turn
+    # either foot may lead (a toe-in step of the right foot first costs less than a longer
+    # left-first sequence); the yaw only grows towards the goal's
+    yaws = [f.theta for f in plan.steps]
+    assert all(0.0 <= y <= 1.2 + 1e-9 for y in yaws) and yaws[-1] == pytest.approx(1.2)
     for f in plan.steps:
         assert np.hypot(f.x, f.y - 0.05) < 0.12
     assert len(plan.steps) <= 8

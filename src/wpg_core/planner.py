@@ -24,6 +24,7 @@ that foot at its goal and, if needed, the support foot beside it.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 from dataclasses import dataclass, field
@@ -77,21 +78,23 @@ class PlannerConfig:
                                                      turn=1.5, head_yaw=3.0))
     head_yaw_range: float | None = None
     heuristic_weight: float = 2.0
+    heuristic_slack: float = 1.05
+    estimate_weight: float = 0.8
     max_expansions: int = 30000
     resolution: tuple = (0.01, 0.01, 0.05)
+    grid_resolution: float = 0.04
+    grid_pad: float = 0.8
 
     def clipped(self, limits: PlannerLimits) -> "PlannerConfig":
         x0, x1, nx = self.step_x
         y0, y1, ny = self.step_y
         t0, t1, nt = self.step_theta
         sep = limits.separation
-        return PlannerConfig(
-            step_x=(max(x0, -limits.max_backward), min(x1, limits.max_forward), nx),
+        return dataclasses.replace(
+            self, step_x=(max(x0, -limits.max_backward), min(x1, limits.max_forward), nx),
             step_y=(sep, max(sep, min(y1, sep + 2.0 * limits.max_lateral)), ny),
             step_theta=(max(t0, -limits.max_turn), min(t1, limits.max_turn), nt),
-            separation=sep, margin=self.margin, costs=self.costs,
-            head_yaw_range=self.head_yaw_range, heuristic_weight=self.heuristic_weight,
-            max_expansions=self.max_expansions, resolution=self.resolution)
+            separation=sep)
 
 
 def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
@@ -114,9 +117,15 @@ def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
                 kw[key] = (float(r["min"]), float(r["max"]), int(r["n"]))
                 if not (kw[key][0] <= kw[key][1] and kw[key][2] >= 1):
                     raise ValueError(f"{key} = {r} needs min <= max and n >= 1")
-        for key in ("separation", "margin", "heuristic_weight"):
+        for key in ("separation", "margin", "heuristic_weight", "heuristic_slack",
+                    "estimate_weight"):
             if key in raw:
                 kw[key] = float(raw[key])
+        if "grid" in raw:
+            kw["grid_resolution"] = float(raw["grid"]["resolution"])
+            kw["grid_pad"] = float(raw["grid"]["pad"])
+            if not (kw["grid_resolution"] > 0 and kw["grid_pad"] >= 0):
+                raise ValueError(f"grid = {raw['grid']} needs resolution > 0 and pad >= 0")
         if raw.get("head_yaw_range") is not None:
             kw["head_yaw_range"] = float(raw["head_yaw_range"])
         if "max_expansions" in raw:
@@ -129,6 +138,8 @@ def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
         raise PlannerError(f"{path}: bad planner parameter ({exc})") from None
     if kw.get("heuristic_weight", 1.0) < 1.0:
         raise PlannerError(f"{path}: heuristic_weight must be >= 1")
+    if kw.get("heuristic_slack", 1.0) < 1.0:
+        raise PlannerError(f"{path}: heuristic_slack must be >= 1")
     return PlannerConfig(**{**vars(d), **kw})
 
 
@@ -308,7 +319,8 @@ def head_yaw_along(plan: FootstepPlan, landmark) -> np.ndarray:
 
 
 class _Lattice:
-    """Actions for a left swing (mirror for the right), filtered by validate_plan's pair checks."""
+    """Actions for a left swing (mirror for the right), filtered by validate_plan's pair checks,
+    their costs, and the per-step motion bounds the heuristic needs (cached per config)."""
 
     def __init__(self, cfg: PlannerConfig, nao, com_height: float):
         xs = np.linspace(*cfg.step_x[:2], cfg.step_x[2])
@@ -333,28 +345,125 @@ class _Lattice:
                     acts.append((x, y, t))
         if not acts:
             raise PlannerError("the step lattice of params/planner.yaml has no feasible step")
+        self.cfg = cfg
         self.acts = np.array(acts)                         # (A, 3) for a left swing
-        c = cfg.costs
-        self.cost = (c["step"] + c["backward"] * np.maximum(0.0, -self.acts[:, 0])
-                     + c["side"] * np.maximum(0.0, self.acts[:, 1] - cfg.separation)
-                     + c["turn"] * np.abs(self.acts[:, 2]))
+        self.side_acts = {"left": self.acts, "right": self.acts * np.array([1.0, -1.0, -1.0])}
+        self.cost = self.cost_of(self.acts)
         self.box = (self.acts.min(axis=0), self.acts.max(axis=0))
-        # largest motion of the mid-stance frame in one step over consecutive action pairs:
-        # the other foot O = F ∘ prev⁻¹, the new foot N = F ∘ new; the mid moves (N − O) / 2
-        d_max, psi_max = 0.0, 0.0
+        # a closing step lands within the box: how far (m, rad) from the support foot at most
+        self.d_reach = math.hypot(*np.max(np.abs(np.array(self.box)), axis=0)[:2]) + 1e-9
+        self.t_reach = float(np.max(np.abs(np.array(self.box))[:, 2])) + 1e-9
+        self._motion_bounds(nao, cfg.heuristic_slack)
+        self._gait_rates()
+
+    def cost_of(self, rel: np.ndarray) -> np.ndarray:
+        """Step cost of landing poses (K, 3) in the support frame, left-swing convention."""
+        c = self.cfg.costs
+        return (c["step"] + c["backward"] * np.maximum(0.0, -rel[:, 0])
+                + c["side"] * np.maximum(0.0, rel[:, 1] - self.cfg.separation)
+                + c["turn"] * np.abs(rel[:, 2]))
+
+    def _motion_bounds(self, nao, slack):
+        """Motion per unit of cost over every pair (previous step, next step) of the lattice (the
+        previous one may also be the side-by-side stance), paid by the mean of the two steps'
+        costs (a splayed step's progress shows in the next one): the mid-stance frame's
+        displacement (u, v) in its own frame and the sole centres' displacement. The mid-stance
+        yaw moves (t_prev + t_next)/2 a step and a step turning |t| costs ≥ step + turn·|t|:
+        ω = the most yaw per unit of cost. Over a walk of cost T from a stance whose last step
+        cost c0, the pair means add up to ≤ T + c0/2. r(φ) = the most progress per unit of cost along a direction φ from the
+        heading (a support function), made non-increasing in |φ| (so turning towards φ = 0 is the
+        best a relaxation can do). ``slack`` covers the start stance and the closing step, which
+        need not be lattice steps (they are within its box)."""
+        prev_set = np.vstack([self.acts, [[0.0, self.cfg.separation, 0.0]]])
+        cost = 0.5 * (self.cost_of(prev_set)[:, None] + self.cost[None, :])
+        pts, cmax = [], 0.0
+        cen = _sole_centre(nao.sole, "left")
         for sgn in (1.0, -1.0):   # F is a left foot (prev was a left swing) or a right one
-            prev = self.acts * np.array([1.0, sgn, sgn])
+            prev = prev_set * np.array([1.0, sgn, sgn])
             new = self.acts * np.array([1.0, -sgn, -sgn])
             c_, s_ = np.cos(prev[:, 2]), np.sin(prev[:, 2])
             inv = np.column_stack([-(c_ * prev[:, 0] + s_ * prev[:, 1]),
                                    s_ * prev[:, 0] - c_ * prev[:, 1], -prev[:, 2]])
-            dd = new[None, :, :2] - inv[:, None, :2]
-            d_max = max(d_max, 0.5 * float(np.max(np.linalg.norm(dd, axis=2))))
-            psi_max = max(psi_max, 0.5 * float(np.max(np.abs(new[None, :, 2] - inv[:, None, 2]))))
-        self.d_max, self.psi_max = d_max * 1.05, max(psi_max * 1.05, 1e-6)
+            dd = 0.5 * (new[None, :, :2] - inv[:, None, :2])          # mid motion, F frame
+            psi0 = 0.5 * inv[:, 2][:, None]
+            u = (np.cos(psi0) * dd[..., 0] + np.sin(psi0) * dd[..., 1]) / cost
+            v = (-np.sin(psi0) * dd[..., 0] + np.cos(psi0) * dd[..., 1]) / cost
+            pts.append(np.column_stack([u.ravel(), v.ravel()]))
+            cn = new[:, :2] + _rot(new[:, 2], _mirror(cen, -sgn))      # the swing sole's centre
+            co = inv[:, :2] + _rot(inv[:, 2], _mirror(cen, -sgn))
+            cmax = max(cmax, 0.5 * float(np.max(np.linalg.norm(cn[None] - co[:, None], axis=2)
+                                                / cost)))
+        pts = np.vstack(pts)
+        from scipy.spatial import ConvexHull       # the support function only needs the hull
+        pts = pts[ConvexHull(pts).vertices]
+        self.omega = slack * float(np.max(np.abs(self.acts[:, 2]) / self.cost))   # rad / cost
+        self.c_rate = slack * cmax                                   # m of centre-mid / cost
+        rho = float(np.max(np.linalg.norm(pts, axis=1)))
+        # r on [0, π] (symmetric: the lattice is mirrored), + the table's own error (ρ δ)
+        self.phi = np.linspace(0.0, math.pi, _PHI_BINS)
+        delta = self.phi[1]
+        r = np.maximum(0.0, np.max(np.outer(np.cos(self.phi), pts[:, 0])
+                                   + np.abs(np.outer(np.sin(self.phi), pts[:, 1])), axis=1))
+        r = slack * r + rho * delta
+        r = np.maximum.accumulate(r[::-1])[::-1]                       # non-increasing in |φ|
+        self.r, self.r0 = r, float(r[0])
+        # R(x) = ∫_0^x r: the left sum (r non-increasing) over-estimates: progress while turning
+        self.R = np.concatenate([[0.0], np.cumsum(r[:-1] * delta)])
 
-    def for_side(self, side: str) -> np.ndarray:
-        return self.acts if side == "left" else self.acts * np.array([1.0, -1.0, -1.0])
+    def _gait_rates(self):
+        """Sustained gaits, per unit of cost: walking forward, backward, sideways (open, close)
+        and turning in place (splay out, toes in); the estimate of :meth:`cost_estimate`."""
+        (x0, y0, t0), (x1, y1, t1) = self.box
+        c = lambda x, y, t: float(self.cost_of(np.array([[x, y, t]]))[0])  # noqa: E731
+        self.v_fwd = x1 / c(x1, y0, 0.0)
+        self.v_back = max(-x0, 1e-6) / c(x0, y0, 0.0)
+        self.v_side = max(y1 - y0, 1e-6) / (c(0.0, y1, 0.0) + c(0.0, y0, 0.0))
+        self.w_turn = (t1 - t0) / (c(0.0, y0, t1) + c(0.0, y0, t0))
+
+    def cost_estimate(self, d, a, b, dpsi):
+        """Cost of the cheapest of: turn to face the goal (a), walk d forward, turn to the goal
+        yaw (b); the same backwards; sideways; at the gait rates (not a bound: mixed gaits, e.g.
+        diagonal, can be cheaper)."""
+        w = self.w_turn
+        fwd = (a + b) / w + d / self.v_fwd
+        back = (2.0 * math.pi - a - b) / w + d / self.v_back
+        a_s, b_s = np.abs(a - 0.5 * math.pi), np.abs(b - 0.5 * math.pi)
+        side = (a_s + b_s) / w + d / self.v_side
+        return np.maximum(np.minimum(np.minimum(fwd, back), side), dpsi / w)
+
+    def cost_lower_bound(self, d, a, b, dpsi):
+        """Least cost to move the mid-stance frame d metres towards a point seen at |φ| = a from
+        the heading now and at b from the goal yaw at the end, turning dpsi in all (relaxation:
+        progress r(φ) per unit of cost, φ moving ω per unit of cost to 0 and back)."""
+        w = self.omega
+        Ra, Rb = np.interp(a, self.phi, self.R), np.interp(b, self.phi, self.R)
+        p1 = (Ra + Rb) / w                          # progress while turning to 0 and back
+        t1 = (a + b) / w + (d - p1) / self.r0       # ... then straight on
+        m = np.interp(0.5 * (Ra + Rb - d * w), self.R, self.phi)
+        t2 = (a + b - 2.0 * m) / w                  # the turns meet at |φ| = m short of 0
+        return np.maximum(np.where(d >= p1, t1, t2), dpsi / w)
+
+
+def _mirror(v, sgn):
+    return np.array([v[0], sgn * v[1]])
+
+
+_TRACE = None
+_PHI_BINS = 721     # table of r(φ) on [0, π]: 0.25° bins
+
+
+_LATTICES: dict = {}
+
+
+def _lattice(cfg: PlannerConfig, nao, com_height: float) -> _Lattice:
+    key = (cfg.step_x, cfg.step_y, cfg.step_theta, cfg.separation, cfg.heuristic_slack,
+           tuple(sorted(cfg.costs.items())), id(nao), float(com_height))
+    hit = _LATTICES.get(key)
+    if hit is None or hit[0] is not nao:
+        if len(_LATTICES) > 16:
+            _LATTICES.clear()
+        hit = _LATTICES[key] = (nao, _Lattice(cfg, nao, com_height))
+    return hit[1]
 
 
 @dataclass
@@ -383,69 +492,134 @@ def _check_goal(goal) -> tuple[np.ndarray, float]:
     return g[:2], float(g[2])
 
 
-class _GridDistance:
-    """Shortest 8-connected distance (m) to the goal over a floor grid whose cells closer than
-    ``clearance`` to an obstacle are blocked. With clearance = margin + half the stance width +
-    half the sole width, the mid-stance frame cannot be there while the robot passes the
-    obstacle sideways (the way a walk passes it); the grid's error (≤ one cell + 8 %) is taken
-    off. Facing the obstacle, the feet could come closer (down to margin + the sole's back edge),
-    so the bound is admissible for passing, not strictly for approaching: the search is weighted
-    anyway (README)."""
+# a 16-connected grid path over-estimates a length by at most this (worst between two moves)
+_K16 = 1.0 / math.cos(0.5 * math.atan2(1.0, 2.0))
+_LOOKAHEAD = 6       # cells along the grid path that set its direction
+_ARRIVAL = 0.3       # m before the goal where the grid path's arrival direction is taken
 
-    def __init__(self, start_xy, goal_xy, obstacles, margin, res=0.04, pad=0.8):
-        pts = [np.asarray(start_xy), np.asarray(goal_xy)]
+
+class _FloorGrid:
+    """The floor around start, goal and obstacles on a square grid: exact clearance (distance to
+    the nearest obstacle) at every cell, and per goal sole centre the shortest 8-connected
+    distance to it (Dijkstra, scipy) over the cells a sole centre may cross.
+
+    Soundness: a sole centre never comes closer than half the sole width + margin to an
+    obstacle (the swing sweep check; a landed sole is ≥ margin away, so its centre is ≥ margin +
+    half its width). A cell is blocked only if its clearance is below that minus half a cell
+    diagonal, so every path a sole centre can take crosses free, 8-adjacent cells: an infinite
+    grid distance proves the goal unreachable, and (D − res) / K8 bounds the path length below
+    (K8 = 1/cos 22.5°, the 8-connected grid's worst length ratio)."""
+
+    def __init__(self, pts, obstacles, need, goal_centres, res, pad, arrival):
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        pts = [np.asarray(p, float) for p in pts]
         for o in obstacles:
             pts += [o.center - o.bound, o.center + o.bound]
         pts = np.array(pts)
         self.lo = pts.min(axis=0) - pad
-        hi = pts.max(axis=0) + pad
-        self.res = res
-        n = np.ceil((hi - self.lo) / res).astype(int) + 1
+        self.res, self.pad = res, pad
+        n = (np.ceil((pts.max(axis=0) + pad - self.lo) / res).astype(int) + 1)
+        self.n = n
         gx = self.lo[0] + res * np.arange(n[0])
         gy = self.lo[1] + res * np.arange(n[1])
         cells = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1).reshape(-1, 1, 2)
-        blocked = np.zeros(len(cells), dtype=bool)
+        clear = np.full(len(cells), np.inf)
         for o in obstacles:
-            near = np.hypot(*(cells[:, 0] - o.center).T) < o.bound + margin + res
-            if near.any():
-                blocked[near] |= _poly_distance(cells[near], o) < margin
-        blocked = blocked.reshape(n)
-        self.n = n
-        D = np.full(n, np.inf)
-        gi = self.index(goal_xy)
-        D[gi] = 0.0
-        blocked[gi] = False
-        moves = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0), (1, 1, math.sqrt(2)),
-                 (1, -1, math.sqrt(2)), (-1, 1, math.sqrt(2)), (-1, -1, math.sqrt(2))]
-        for _ in range(int(4 * n.sum())):
-            old = D.copy()
-            for dx, dy, c in moves:
-                src = D[max(0, -dx):n[0] - max(0, dx), max(0, -dy):n[1] - max(0, dy)] + c * res
-                dst = D[max(0, dx):n[0] - max(0, -dx), max(0, dy):n[1] - max(0, -dy)]
-                np.minimum(dst, src, out=dst)
-            D[blocked] = np.inf
-            if np.array_equal(old, D):
-                break
-        self.D, self.n = D, n
+            clear = np.minimum(clear, _poly_distance(cells, o))
+        self.clear = clear.reshape(n)
+        free = clear >= need - res / math.sqrt(2.0)
+        idx = np.arange(len(cells)).reshape(n)
+        fr = free.reshape(n)
+        rows, cols, w = [], [], []
+        # 16-connected (king and knight moves; a knight move needs both cells it passes free)
+        for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2)):
+            i0, i1 = max(0, -dx), n[0] - max(0, dx)
+            j0, j1 = max(0, -dy), n[1] - max(0, dy)
+            a = idx[i0:i1, j0:j1]
+            keep = fr[i0:i1, j0:j1] & fr[i0 + dx:i1 + dx, j0 + dy:j1 + dy]
+            if abs(dx) + abs(dy) == 3:
+                sx, sy = (dx // 2, 0) if abs(dx) == 2 else (0, dy // 2)
+                keep = keep & fr[i0 + sx:i1 + sx, j0 + sy:j1 + sy] \
+                    & fr[i0 + dx - sx:i1 + dx - sx, j0 + dy - sy:j1 + dy - sy]
+            b = idx[i0 + dx:i1 + dx, j0 + dy:j1 + dy]
+            rows.append(a[keep])
+            cols.append(b[keep])
+            w.append(np.full(int(keep.sum()), res * math.hypot(dx, dy)))
+        graph = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(len(cells), len(cells))).tocsr()
+        src = [int(idx[self._index(c[None])][0]) for c in goal_centres]
+        D, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
+        D[:, ~free] = np.inf
+        for k, s in enumerate(src):
+            D[k, s] = 0.0
+        self.D = [np.maximum(0.0, (d.reshape(n) - res) / _K16) for d in D]
+        # the way to the goal at each cell: towards the cell `lookahead` cells on along the
+        # shortest path (the predecessors of the first goal centre's search)
+        p = pred[0].copy()
+        p[p < 0] = src[0]
+        ahead = np.arange(len(cells))
+        for _ in range(_LOOKAHEAD):
+            ahead = p[ahead]
+        cxy = cells[:, 0]
+        v = cxy[ahead] - cxy
+        v[ahead == np.arange(len(cells))] = (goal_centres[0] - cxy)[ahead == np.arange(len(cells))]
+        way = np.arctan2(v[:, 1], v[:, 0])
+        self.way_ = way.reshape(n)
+        # the arrival direction: the way at the first cell within `arrival` m of the goal along
+        # the path (binary lifting over the predecessor chain, along which D falls)
+        Df = np.where(np.isfinite(D[0]), D[0], 0.0)
+        jumps = [p]
+        while len(jumps) < 12:
+            jumps.append(jumps[-1][jumps[-1]])
+        cur = np.arange(len(cells))
+        for J in reversed(jumps):
+            cand = J[cur]
+            cur = np.where(Df[cand] > arrival, cand, cur)
+        cur = np.where(Df[cur] > arrival, p[cur], cur)
+        self.arrive_ = way[cur].reshape(n)
 
-    def index(self, xy):
-        ij = np.rint((np.asarray(xy) - self.lo) / self.res).astype(int)
-        return tuple(np.clip(ij, 0, self.n - 1)) if ij.ndim == 1 else \
-            (np.clip(ij[:, 0], 0, self.n[0] - 1), np.clip(ij[:, 1], 0, self.n[1] - 1))
+    def _index(self, xy):
+        ij = np.rint((xy - self.lo) / self.res).astype(int)
+        return ij[:, 0].clip(0, self.n[0] - 1), ij[:, 1].clip(0, self.n[1] - 1)
 
-    def __call__(self, xy):
-        """Distance (m) of points (K, 2); the grid's error taken off so as not to overestimate."""
-        i, j = self.index(xy)
-        cx = self.lo[0] + self.res * i
-        cy = self.lo[1] + self.res * j
-        off = np.hypot(xy[:, 0] - cx, xy[:, 1] - cy)
-        return np.maximum(0.0, self.D[i, j] / 1.083 - self.res) + off * 0.0
+    def _inside(self, xy):
+        hi = self.lo + self.res * (self.n - 1)
+        return np.all((xy >= self.lo) & (xy <= hi), axis=1)
+
+    def distance(self, k, xy) -> np.ndarray:
+        """Lower bound (m) of the path length from points (K, 2) to goal centre k; 0 off-grid."""
+        i, j = self._index(xy)
+        return np.where(self._inside(xy), self.D[k][i, j], 0.0)
+
+    def way(self, xy) -> np.ndarray:
+        """Direction (rad) of the shortest way to the goal at points (K, 2) (nan off-grid)."""
+        i, j = self._index(xy)
+        return np.where(self._inside(xy), self.way_[i, j], np.nan)
+
+    def arrive(self, xy) -> np.ndarray:
+        """Direction (rad) the shortest way from points (K, 2) arrives in at the goal."""
+        i, j = self._index(xy)
+        return self.arrive_[i, j]
+
+    def clearance(self, xy) -> np.ndarray:
+        """Lower bound (m) of the distance from points (K, 2) to every obstacle."""
+        i, j = self._index(xy)
+        return np.where(self._inside(xy), self.clear[i, j] - self.res / math.sqrt(2.0),
+                        self.pad)
+
+
+def _rot(theta, v):
+    """v (2,) rotated by angles theta (K,): (K, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.column_stack([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
 class _Search:
     def __init__(self, stance, goal_xy, goal_yaw, params, nao, cfg, obstacles, landmark):
         self.nao, self.cfg = nao, cfg
-        self.lat = _Lattice(cfg, nao, params.com_height)
+        self.lat = _lattice(cfg, nao, params.com_height)
         self.obstacles = list(obstacles)
         self.landmark = None if landmark is None else np.asarray(landmark, dtype=float)
         self.head_range = _head_range(cfg, nao)
@@ -459,35 +633,65 @@ class _Search:
         self.corners = {s: nao.sole.corners(s) for s in ("left", "right")}
         self.centre = {s: _sole_centre(nao.sole, s) for s in ("left", "right")}
         self.half_width = 0.5 * (nao.sole.inner + nao.sole.outer)
+        self.sole_radius = 0.5 * math.hypot(nao.sole.front + nao.sole.back,
+                                            nao.sole.inner + nao.sole.outer)
         self.stance = stance
-        mid0, _ = mid_stance(stance)
-        self.grid = _GridDistance(mid0, goal_xy, self.obstacles,
-                                  cfg.margin + 0.5 * cfg.separation + self.half_width) \
-            if self.obstacles else None
+        self.estimate = cfg.estimate_weight
+        # the last step's own turn, where the pointwise relaxation is a step late (docstring)
+        self.end_slack = float(np.max(np.abs(self.lat.acts[:, 2])))
+        self.goal_centre = {s: self._centres(s, np.array([[g.x, g.y, g.theta]]))[0]
+                            for s, g in self.goal_feet.items()}
+        self.grid = None
+        if self.obstacles:
+            pts = [stance[s].position for s in stance] + [self.goal_centre[s] for s in stance]
+            self.grid = _FloorGrid(pts, self.obstacles, self.half_width + cfg.margin,
+                                   [self.goal_centre["left"], self.goal_centre["right"]],
+                                   cfg.grid_resolution, cfg.grid_pad, _ARRIVAL)
+            self.ob_c = np.array([o.center for o in self.obstacles])
+            self.ob_r = np.array([o.bound for o in self.obstacles])
+
+    def _centres(self, side, poses):
+        return poses[:, :2] + _rot(poses[:, 2], self.centre[side])
 
     # -- collision
-    def _near(self, xy, extra):
-        return [o for o in self.obstacles
-                if np.hypot(*(o.center - xy)) < o.bound + extra]
-
     def free(self, side, poses, old) -> np.ndarray:
-        """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles."""
+        """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
+        (every landing sole ≥ margin, the centre's sweep ≥ half width + margin). The grid's
+        clearance passes the clearly free ones; the rest get the exact distance."""
         K = len(poses)
         ok = np.ones(K, dtype=bool)
-        near = self._near(old[:2], 0.45 + self.cfg.margin)
-        if not near:
+        if self.grid is None:
             return ok
+        m = self.cfg.margin
+        cen = self._centres(side, poses)
+        cen_old = self._centres(side, np.asarray(old, float)[None])[0]
+        cl = self.grid.clearance(np.vstack([cen, cen_old[None]]))
+        half_len = 0.5 * np.hypot(cen[:, 0] - cen_old[0], cen[:, 1] - cen_old[1])
+        sure = ((cl[:K] >= m + self.sole_radius)
+                & (np.minimum(cl[:K], cl[K]) - half_len >= self.half_width + m))
+        todo = np.flatnonzero(~sure)
+        if len(todo) == 0:
+            return ok
+        reach = float(np.max(half_len[todo])) * 2.0 + self.sole_radius + m
+        near = np.flatnonzero(np.hypot(self.ob_c[:, 0] - cen_old[0], self.ob_c[:, 1] - cen_old[1])
+                              < self.ob_r + reach)
+        if len(near):
+            ok[todo] = self.exact_free(side, poses[todo], cen_old, near.tolist())
+        return ok
+
+    def exact_free(self, side, poses, cen_old, which) -> np.ndarray:
+        """The exact test of :meth:`free` against obstacles ``which`` (indices)."""
+        m = self.cfg.margin
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)       # (K, 2, 2)
+        R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)       # (k, 2, 2)
         poly = np.einsum("kij,mj->kmi", R, self.corners[side]) + poses[:, None, :2]
-        cen = np.einsum("kij,j->ki", R, self.centre[side]) + poses[:, :2]
-        co, so = math.cos(old[2]), math.sin(old[2])
-        cen_old = np.array([co * self.centre[side][0] - so * self.centre[side][1],
-                            so * self.centre[side][0] + co * self.centre[side][1]]) + old[:2]
-        seg = np.stack([np.broadcast_to(cen_old, cen.shape), cen], axis=1)     # (K, 2, 2)
-        for o in near:
-            ok &= _poly_distance(poly, o) >= self.cfg.margin
-            ok &= _poly_distance(seg, o) >= self.half_width + self.cfg.margin
+        seg = np.stack([np.broadcast_to(cen_old, (len(poses), 2)),
+                        self._centres(side, poses)], axis=1)
+        ok = np.ones(len(poses), dtype=bool)
+        for n in which:
+            o = self.obstacles[n]
+            ok &= _poly_distance(poly, o) >= m
+            ok &= _poly_distance(seg, o) >= self.half_width + m
         return ok
 
     def step_cost_head(self, f_xy, f_t, n_xy, n_t):
@@ -499,45 +703,79 @@ class _Search:
                             - self.head_allow)
         return self.cfg.costs["head_yaw"] * excess
 
-    def h(self, f, o):
-        return float(self.h_many(np.asarray(o, dtype=float)[None], np.asarray(f, dtype=float))[0])
-
-    def h_many(self, poses, f):
+    # -- heuristic
+    def h_many(self, side, poses, f, c0):
+        """Lower bound of the cost to the goal from the states 'last placed poses (K, 3) of
+        ``side``, the other foot at f (3,)', their last steps' costs c0 (K,): the larger of the turn-and-walk bound and the
+        grid bound (module docstring)."""
+        lat = self.lat
+        rel = _wrap(poses[:, 2] - f[2])
         mid = 0.5 * (poses[:, :2] + f[:2])
-        yaw = f[2] + 0.5 * _wrap(poses[:, 2] - f[2])
-        d = np.hypot(mid[:, 0] - self.goal_xy[0], mid[:, 1] - self.goal_xy[1])
-        if self.grid is not None:
-            d = np.maximum(d, self.grid(mid))
-        return np.maximum(d / self.lat.d_max,
-                          np.abs(_wrap(yaw - self.goal_yaw)) / self.lat.psi_max)
+        yaw = f[2] + 0.5 * rel
+        dx, dy = self.goal_xy[0] - mid[:, 0], self.goal_xy[1] - mid[:, 1]
+        d = np.hypot(dx, dy)
+        bearing = np.arctan2(dy, dx)
+        a = np.abs(_wrap(bearing - yaw))
+        b = np.maximum(0.0, np.abs(_wrap(bearing - self.goal_yaw)) - self.end_slack)
+        dpsi = np.abs(_wrap(self.goal_yaw - yaw))
+        h = lat.cost_lower_bound(d, a, b, dpsi)
+        b0 = np.abs(_wrap(bearing - self.goal_yaw))
+        if self.grid is None:
+            if self.estimate > 0.0:
+                h = np.maximum(h, self.estimate * lat.cost_estimate(d, a, b0, dpsi))
+        else:
+            k_side = 0 if side == "left" else 1
+            cs = self._centres(side, poses)
+            cf = self._centres(other(side), f[None])
+            path = self.grid.distance(k_side, cs) + self.grid.distance(1 - k_side, cf)[0]
+            h = np.maximum(h, 0.5 * path / lat.c_rate)
+            if self.estimate > 0.0:
+                way = self.grid.way(mid)
+                on = np.isfinite(way) & np.isfinite(path)
+                a_w = np.where(on, np.abs(_wrap(way - yaw)), a)
+                arr = self.grid.arrive(mid)
+                bend = np.where(on, np.abs(_wrap(way - arr)), 0.0)
+                b_w = np.where(on, np.abs(_wrap(arr - self.goal_yaw)), b0)
+                est = lat.cost_estimate(np.where(on, 0.5 * path, d), a_w, b_w, dpsi) \
+                    + bend / lat.w_turn
+                h = np.maximum(h, self.estimate * est)
+        return np.maximum(0.0, h - 0.5 * c0)
 
-    def key(self, side, f):
+    def keys(self, side, poses) -> list:
+        """Closed-set keys (one int each) of the cells of poses (K, 3) of ``side``."""
         r = self.cfg.resolution
-        return (side, int(np.rint(f[0] / r[0])), int(np.rint(f[1] / r[1])),
-                int(np.rint(float(_wrap(f[2])) / r[2])))
+        kx = np.rint(poses[:, 0] / r[0]).astype(np.int64) + (1 << 20)
+        ky = np.rint(poses[:, 1] / r[1]).astype(np.int64) + (1 << 20)
+        kt = np.rint(_wrap(poses[:, 2]) / r[2]).astype(np.int64) + (1 << 8)
+        return ((((kx << 21) | ky) << 9 | kt) << 1 | (side == "left")).tolist()
 
     # -- finishing
-    def _within_box(self, support: Footstep, foot: Footstep) -> bool:
+    def _within_box(self, support: Footstep, foot: Footstep):
+        """foot's pose in support's frame (left-swing convention) if within the lattice's box."""
         rel = support.to_local(foot.position)
         t = float(wrap_angle(foot.theta - support.theta))
         if foot.side == "right":
             rel, t = rel * np.array([1.0, -1.0]), -t
         lo, hi = self.lat.box
-        return bool(np.all(np.r_[rel, t] >= lo - 1e-9) and np.all(np.r_[rel, t] <= hi + 1e-9))
+        r = np.r_[rel, t]
+        return r if bool(np.all(r >= lo - 1e-9) and np.all(r <= hi + 1e-9)) else None
 
     def finish(self, side_f, f, o):
         """Steps that close the feet at the goal from (last placed f of side_f, other o), or None."""
-        F = Footstep(side_f, *map(float, f))
         so = other(side_f)
         Go, Gf = self.goal_feet[so], self.goal_feet[side_f]
-        steps = []
-        cost = 0.0
+        # cheap test first: the other foot's goal within one step of f
+        if (math.hypot(Go.x - f[0], Go.y - f[1]) > self.lat.d_reach
+                or abs(float(wrap_angle(Go.theta - f[2]))) > self.lat.t_reach):
+            return None
+        F = Footstep(side_f, *map(float, f))
         moved = abs(o[0] - Go.x) + abs(o[1] - Go.y) + abs(float(wrap_angle(o[2] - Go.theta)))
         done_f = (abs(F.x - Gf.x) + abs(F.y - Gf.y)
                   + abs(float(wrap_angle(F.theta - Gf.theta)))) < 1e-9
         if moved < 1e-9 and done_f:
             return [], 0.0
-        if not self._within_box(F, Go):
+        rel = self._within_box(F, Go)
+        if rel is None:
             return None
         try:
             _check_pair("close", Go, F, self.nao, math.radians(30.0))
@@ -546,20 +784,21 @@ class _Search:
         go = np.array([Go.x, Go.y, Go.theta])
         if not self.free(so, go[None], o)[0]:
             return None
-        steps.append(Go)
-        cost += self.cfg.costs["step"] + float(self.step_cost_head(f[:2], f[2], go[:2], go[2]))
+        steps = [Go]
+        cost = float(self.lat.cost_of(rel[None])[0]
+                     + self.step_cost_head(f[:2], f[2], go[:2], go[2]))
         if not done_f:
             gf = np.array([Gf.x, Gf.y, Gf.theta])
             if not self.free(side_f, gf[None], f)[0]:
                 return None
             steps.append(Gf)
-            cost += self.cfg.costs["step"] + float(self.step_cost_head(go[:2], go[2], gf[:2],
-                                                                       gf[2]))
+            cost += float(self.lat.cost_of(np.array([[0.0, self.cfg.separation, 0.0]]))[0]
+                          + self.step_cost_head(go[:2], go[2], gf[:2], gf[2]))
         return steps, cost
 
     def run(self, first):
         eps = self.cfg.heuristic_weight
-        nodes = []          # (side of f, f (3,), o (3,), parent index, g)
+        nodes = []          # (side of f, f (3,), o (3,), parent index, g, closing steps)
         openl = []
         best = {}
         tie = 0
@@ -569,20 +808,23 @@ class _Search:
             f = np.array([self.stance[sup].x, self.stance[sup].y, self.stance[sup].theta])
             o = np.array([self.stance[mover].x, self.stance[mover].y, self.stance[mover].theta])
             nodes.append((sup, f, o, -1, 0.0, None))
-            heapq.heappush(openl, (eps * self.h(f, o), 0.0, tie, len(nodes) - 1))
+            h0 = float(self.h_many(mover, o[None], f, self.cfg.costs["step"])[0])
+            heapq.heappush(openl, (eps * h0, h0, tie, len(nodes) - 1))
             tie += 1
         closed = set()
         expansions = 0
         while openl:
-            fval, _, _, idx = heapq.heappop(openl)
+            _, hv, _, idx = heapq.heappop(openl)
             side_f, f, o, parent, g, fin = nodes[idx]
             if fin is not None:           # a goal node
                 return self._unwind(nodes, idx), g, expansions
-            k = self.key(side_f, f)
+            k = self.keys(side_f, f[None])[0]
             if k in closed:
                 continue
             closed.add(k)
             expansions += 1
+            if _TRACE is not None:
+                _TRACE.append((side_f, *f, g, hv))
             if expansions > self.cfg.max_expansions:
                 break
             done = self.finish(side_f, f, o)
@@ -592,24 +834,22 @@ class _Search:
                 heapq.heappush(openl, (g + c, -1.0, tie, len(nodes) - 1))
                 tie += 1
             mover = other(side_f)
-            acts = self.lat.for_side(mover)
+            acts = self.lat.side_acts[mover]
             cf, sf = math.cos(f[2]), math.sin(f[2])
             poses = np.column_stack([f[0] + cf * acts[:, 0] - sf * acts[:, 1],
                                      f[1] + sf * acts[:, 0] + cf * acts[:, 1],
                                      f[2] + acts[:, 2]])
             ok = self.free(mover, poses, o)
-            cost = self.lat.cost + self.step_cost_head(f[:2], f[2], poses[:, :2], poses[:, 2])
-            gn_all = g + cost
-            r = self.cfg.resolution
-            kx = np.rint(poses[:, 0] / r[0]).astype(int).tolist()
-            ky = np.rint(poses[:, 1] / r[1]).astype(int).tolist()
-            kt = np.rint(_wrap(poses[:, 2]) / r[2]).astype(int).tolist()
-            hn = self.h_many(poses, f)
-            fn_all = (gn_all + eps * hn).tolist()
-            hl = hn.tolist()
-            gl = gn_all.tolist()
-            for j in np.flatnonzero(ok).tolist():
-                kn = (mover, kx[j], ky[j], kt[j])
+            if not ok.any():
+                continue
+            sel = np.flatnonzero(ok)
+            poses = poses[sel]
+            gn_all = g + self.lat.cost[sel] + self.step_cost_head(f[:2], f[2], poses[:, :2],
+                                                                  poses[:, 2])
+            hn = self.h_many(mover, poses, f, self.lat.cost[sel])
+            fn = (gn_all + eps * hn).tolist()
+            hl, gl = hn.tolist(), gn_all.tolist()
+            for j, kn in enumerate(self.keys(mover, poses)):
                 if kn in closed:
                     continue
                 gn = gl[j]
@@ -617,47 +857,39 @@ class _Search:
                     continue
                 best[kn] = gn
                 nodes.append((mover, poses[j], f, idx, gn, None))
-                heapq.heappush(openl, (fn_all[j], hl[j], tie, len(nodes) - 1))
+                heapq.heappush(openl, (fn[j], hl[j], tie, len(nodes) - 1))
                 tie += 1
         raise PlannerError(f"no plan found within {expansions} expansions: the goal "
                            f"({self.goal_xy[0]:.3f}, {self.goal_xy[1]:.3f}) may be unreachable")
 
     def _unwind(self, nodes, idx):
-        side_f, f, o, parent, g, fin = nodes[idx]
-        steps = list(fin)
-        idx = parent
+        fin, idx = nodes[idx][5], nodes[idx][3]
+        chain = []
         while idx >= 0:
             side, f, o, parent, g, _ = nodes[idx]
             if parent >= 0:
-                steps.append(Footstep(side, float(f[0]), float(f[1]), float(f[2])))
+                chain.append(Footstep(side, float(f[0]), float(f[1]), float(f[2])))
             idx = parent
-        chain = []
-        # the finishing steps were appended first: reorder (lattice steps reversed, then finish)
-        n_fin = len(fin)
-        chain = steps[n_fin:][::-1] + steps[:n_fin]
-        return chain
+        return chain[::-1] + list(fin)
 
 
 def _check_obstacles_at(stance, goal_xy, search: _Search):
     for n, o in enumerate(search.obstacles, start=1):
         if o.contains(goal_xy):
             raise PlannerError(f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}) is inside obstacle {n}")
-    for side, foot in search.goal_feet.items():
-        pose = np.array([[foot.x, foot.y, foot.theta]])
-        for n, o in enumerate(search.obstacles, start=1):
-            saved = search.obstacles
-            search.obstacles = [o]
-            ok = search.free(side, pose, pose[0])[0]
-            search.obstacles = saved
-            if not ok:
-                raise PlannerError(
-                    f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}): the {side} sole would be "
-                    f"closer than {search.cfg.margin} m to obstacle {n}")
-    for side, foot in stance.items():
-        pose = np.array([[foot.x, foot.y, foot.theta]])
-        if not search.free(side, pose, pose[0])[0]:
-            raise PlannerError(f"the {side} sole of the start stance is closer than "
-                               f"{search.cfg.margin} m to an obstacle")
+    for where, feet in (("goal", search.goal_feet), ("start", stance)):
+        for side, foot in feet.items():
+            pose = np.array([[foot.x, foot.y, foot.theta]])
+            cen = search._centres(side, pose)[0]
+            for n in range(len(search.obstacles)):
+                if search.exact_free(side, pose, cen, [n])[0]:
+                    continue
+                if where == "goal":
+                    raise PlannerError(
+                        f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}): the {side} sole would be "
+                        f"closer than {search.cfg.margin} m to obstacle {n + 1}")
+                raise PlannerError(f"the {side} sole of the start stance is closer than "
+                                   f"{search.cfg.margin} m to obstacle {n + 1}")
 
 
 def plan_to_goal(stance: dict[str, Footstep], goal_xytheta, params, nao,
@@ -677,7 +909,10 @@ def plan_to_goal(stance: dict[str, Footstep], goal_xytheta, params, nao,
     stance = {s: stance[s] for s in ("right", "left")}
     search = _Search(stance, goal_xy, goal_yaw, params, nao, cfg, obstacles, landmark)
     _check_obstacles_at(stance, goal_xy, search)
-    if search.grid is not None and not np.isfinite(search.grid(mid_stance(stance)[0][None])[0]):
+    if search.grid is not None and not all(
+            np.isfinite(search.grid.distance(k, search._centres(s, np.array(
+                [[stance[s].x, stance[s].y, stance[s].theta]]))))[0]
+            for k, s in enumerate(("left", "right"))):
         raise PlannerError(f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}) is unreachable: "
                            f"obstacles close every way from the start to it")
     steps, cost, expansions = search.run(first)
