@@ -194,3 +194,41 @@ def test_type_hash_and_errors():
         schemas.msg_definition("nope_msgs/msg/Foo")
     with pytest.raises(schemas.SchemaError, match="not a ROS message type"):
         schemas.msg_definition("JointState")
+
+
+def test_obstacle_markers_round_trip_and_refuse_other_shapes():
+    from visualization_msgs.msg import Marker
+
+    from wpg_msgs_py.convert import obstacle_markers, obstacles_from_markers
+
+    shapes = [{"circle": {"center": [0.4, -0.1], "radius": 0.12}},
+              {"polygon": [[1.0, 0.0], [1.2, 0.0], [1.1, 0.3]]}]
+    msg = obstacle_markers(shapes)
+    assert msg.markers[0].action == Marker.DELETEALL
+    assert msg.markers[1].type == Marker.CYLINDER and msg.markers[1].scale.x == pytest.approx(0.24)
+    assert obstacles_from_markers(msg) == shapes
+    # DELETE of (ns, id) removes one; DELETEALL clears
+    gone = Marker(ns="obstacles", id=0, action=Marker.DELETE)
+    msg.markers.append(gone)
+    assert obstacles_from_markers(msg) == shapes[1:]
+    msg.markers.append(Marker(action=Marker.DELETEALL))
+    assert obstacles_from_markers(msg) == []
+    msg.markers.append(Marker(type=Marker.SPHERE, action=Marker.ADD))
+    with pytest.raises(ValueError, match=r"markers\[\d+\]: type 2 is not an obstacle"):
+        obstacles_from_markers(msg)
+
+
+def test_twist_from_msg_checks_finite_and_planar():
+    from geometry_msgs.msg import Twist
+
+    from wpg_msgs_py.convert import twist_from_msg
+
+    m = Twist()
+    m.linear.x, m.linear.y, m.angular.z = 0.1, -0.02, 0.3
+    assert twist_from_msg(m).tolist() == [0.1, -0.02, 0.3]
+    m.angular.z = float("nan")
+    with pytest.raises(ValueError, match=r"\[2\] is nan"):
+        twist_from_msg(m)
+    m.angular.z, m.angular.x = 0.0, 0.5
+    with pytest.raises(ValueError, match="angular.x = 0.5"):
+        twist_from_msg(m)

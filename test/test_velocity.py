@@ -147,3 +147,20 @@ def test_every_twist_gives_walkable_steps_that_end_side_by_side(nao, params, vx,
         y_local = -s * (world[:, 0] - sup.x) + c * (world[:, 1] - sup.y)
         assert np.all(sigma * y_local > sole.inner)
         feet[f.side] = f
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(vx=st.floats(-0.2, 0.2), vy=st.floats(-0.1, 0.1), wz=st.floats(-0.5, 0.5),
+       k=st.integers(1, 4))
+def test_a_replan_at_a_boundary_continues_the_same_steps(vx, vy, wz, k):
+    """Replanning from the stance after k steps (the node does it every step) with the same
+    twist gives the steps the first plan would have walked next."""
+    tw = Twist(vx, vy, wz)
+    chain = twist_steps(initial_stance(), tw, T_STEP, LIM, n_steps=k + 3)
+    if len(chain) < k + 3:
+        return                                             # a zero twist: nothing to continue
+    stance = _walk(chain[:k])[-1]
+    again = twist_steps(stance, tw, T_STEP, LIM, n_steps=3, first=chain[k].side)
+    for a, b in zip(again[:3], chain[k:k + 3]):
+        assert a.side == b.side
+        np.testing.assert_allclose([a.x, a.y, a.theta], [b.x, b.y, b.theta], atol=1e-12)

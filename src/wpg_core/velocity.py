@@ -16,6 +16,10 @@ M advances by d on every step and across the support sole the origins stay at le
 ``sep``·cos d_θ apart (never crossing) — the omnidirectional scheme of RoboCup walkers. Forward motion is shared by both steps (the swing
 sole lands d_x ahead of the support sole on a straight walk, as in the seed's tables).
 
+M is not the mean of the two soles (on a forward walk it sits level with the last landed
+sole); it is recovered from the support sole by the inverse of the landing rule, so a plan
+replanned at any footstep boundary continues the same chain of steps.
+
 ``twist_steps`` returns ``n_steps`` such steps followed by the steps that bring the feet side
 by side, so every plan ends in a still stance: if the twist stream stops, the robot stops.
 A zero twist gives only the closing steps (none if the feet already stand side by side).
@@ -63,10 +67,15 @@ def step_motion(twist: Twist, step_period: float, limits) -> np.ndarray:
     return d
 
 
-def _mid(stance: dict[str, Footstep]) -> tuple[np.ndarray, float]:
-    left, right = stance["left"], stance["right"]
-    yaw = right.theta + 0.5 * float(wrap_angle(left.theta - right.theta))
-    return 0.5 * (left.position + right.position), yaw
+def _frame_from_support(support: Footstep, d, sep: float) -> tuple[np.ndarray, float]:
+    """M recovered from the support sole as if the twist had placed it (inverse of the
+    landing rule), so a replan from any boundary continues the same chain: the swing sole
+    lands d_x ahead of the support sole, never at the mean of a staggered stance."""
+    sigma = 1.0 if support.side == "left" else -1.0
+    lat = sigma * (0.5 * sep + max(sigma * d[1], 0.0))
+    yaw = support.theta - sigma * max(sigma * d[2], 0.0)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return support.position - lat * np.array([-s, c]), yaw
 
 
 def _landing(side: str, mid, yaw: float, d, sep: float) -> tuple[Footstep, np.ndarray, float]:
@@ -119,7 +128,7 @@ def twist_steps(stance: dict[str, Footstep], twist: Twist, step_period: float, l
     steps: list[Footstep] = []
     stance = dict(stance)
     if not twist.is_zero and np.any(d != 0.0):
-        mid, yaw = _mid(stance)
+        mid, yaw = _frame_from_support(stance[other(side)], d, limits.separation)
         for _ in range(int(n_steps)):
             foot, mid, yaw = _landing(side, mid, yaw, d, limits.separation)
             steps.append(foot)

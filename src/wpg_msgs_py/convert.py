@@ -309,7 +309,7 @@ def obstacle_markers(obstacles, stamp=0.0, frame_id: str = FRAME_WORLD, height: 
 def obstacles_from_markers(msg) -> list[dict]:
     """The obstacles of a MarkerArray in the contract's file form (see :func:`obstacle_markers`).
 
-    Markers are applied in order: DELETEALL clears, ADD of a CYLINDER / LINE_STRIP / LINE_LOOP
+    Markers are applied in order: DELETEALL clears, ADD of a CYLINDER or a LINE_STRIP
     adds or replaces (ns, id), DELETE removes (ns, id). Other marker types are refused.
     """
     from visualization_msgs.msg import Marker
@@ -330,7 +330,7 @@ def obstacles_from_markers(msg) -> list[dict]:
             if not d[0] > 0.0 or abs(d[0] - d[1]) > 1e-9:
                 raise ValueError(f"{where}: a circle needs scale.x = scale.y > 0, got {d.tolist()}")
             shapes[key] = {"circle": {"center": c.tolist(), "radius": 0.5 * float(d[0])}}
-        elif m.type in (Marker.LINE_STRIP, Marker.LINE_LOOP):
+        elif m.type == Marker.LINE_STRIP:
             v = _finite_vector([c for p in m.points for c in (p.x, p.y)], None,
                                f"{where}.points").reshape(-1, 2)
             if len(v) > 3 and np.allclose(v[0], v[-1]):

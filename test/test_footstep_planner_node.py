@@ -1,0 +1,114 @@
+"""footstep_planner node in-process (fake ticks): /cmd_vel velocity walking, /wpg/obstacles.
+
+Ticks are /joint_states stamps published by the test; the planner sees the stage-1 frontier
+tick + N_L + 1 as in the suite. Footstep geometry is checked by hand against the twist.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import Twist
+
+from test_nodes_faults import _start_planner_pipeline, graph
+from wpg_msgs_py.convert import (joint_state, obstacle_markers, pose_stamped_from_xytheta,
+                                 soles_from_pose_array)
+from wpg_msgs_py.topics import CMD_VEL, FOOTSTEPS, GOAL_POSE, JOINT_STATES, OBSTACLES
+
+
+def _twist(vx=0.0, vy=0.0, wz=0.0):
+    m = Twist()
+    m.linear.x, m.linear.y, m.angular.z = float(vx), float(vy), float(wz)
+    return m
+
+
+def _tick_to(g, planner, k_end, k_start=None):
+    k = (planner.tick or 0) + 1 if k_start is None else k_start
+    while k <= k_end:
+        g.publish(JOINT_STATES, joint_state(np.zeros(22), k * 0.01))
+        g.spin_until(lambda: planner.tick == k, f"tick {k}")
+        k += 1
+
+
+def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
+    with graph() as g:
+        planner = g.add("footstep_planner")
+        plans = g.listen(FOOTSTEPS)
+        _start_planner_pipeline(g)
+        d = 0.04                                         # m per step
+        g.publish(CMD_VEL, _twist(vx=d / planner.step_period))
+        g.spin_until(lambda: plans, "a velocity plan")
+        first = soles_from_pose_array(plans[0])
+        # rows: 2 stance soles, then cmd_vel_steps steps of 4 cm, then the closing step
+        steps = first[2:]
+        assert len(steps) == planner.cmd_vel_steps + 1
+        assert np.allclose(np.diff(np.r_[first[:2, 0].max(), steps[:-1, 0]]), d)
+        # walking on: one replan per step, the walked prefix kept, same start stamp
+        start = plans[0].header.stamp
+        _tick_to(g, planner, planner.state.start + 300)
+        assert len(plans) >= 3
+        for m in plans[1:]:
+            assert m.header.stamp == start
+            rows = soles_from_pose_array(m)
+            n_common = min(len(rows), len(first)) - 2     # all but the old closing step
+            assert np.allclose(rows[:n_common], first[:n_common], atol=1e-12)
+            first = rows
+        # stop: the last plan ends with both feet side by side (0.1 m apart, parallel)
+        n_before = len(plans)
+        g.publish(CMD_VEL, _twist())
+        g.spin_until(lambda: len(plans) > n_before, "the stop plan")
+        rows = soles_from_pose_array(plans[-1])
+        a, b = rows[-2], rows[-1]
+        assert abs(a[2] - b[2]) < 1e-9
+        assert math.hypot(a[0] - b[0], a[1] - b[1]) == pytest.approx(0.1, abs=1e-6)
+        assert abs(a[0] - b[0]) < 1e-6                   # no stagger (they face +x)
+        end = planner.state.end
+        _tick_to(g, planner, end + 5)
+        assert planner.twist is None
+        cut = planner.state.prepare(planner.frontier + 1)   # the walk is over: standing
+        assert cut.boundary is None and cut.kept == []
+
+
+def test_bad_twist_is_refused_and_nothing_is_planned():
+    with graph() as g:
+        g.add("footstep_planner")
+        plans = g.listen(FOOTSTEPS)
+        _start_planner_pipeline(g)
+        g.publish(CMD_VEL, _twist(vx=float("inf")))
+        g.spin_until(lambda: g.status("footstep_planner", DiagnosticStatus.ERROR), "an ERROR")
+        msg = g.status("footstep_planner", DiagnosticStatus.ERROR)[-1].message
+        assert "/cmd_vel refused" in msg and "inf" in msg and "\n" not in msg
+        bad = _twist(vx=0.1)
+        bad.linear.z = 0.2
+        g.publish(CMD_VEL, bad)
+        g.spin_until(lambda: any("linear.z" in s.message for s in
+                                 g.status("footstep_planner", DiagnosticStatus.ERROR)),
+                     "an ERROR about linear.z")
+        g.spin_for(0.2)
+        assert plans == []
+
+
+def test_obstacles_topic_reroutes_the_goal_and_refuses_a_goal_inside_one():
+    with graph() as g:
+        planner = g.add("footstep_planner")
+        plans = g.listen(FOOTSTEPS)
+        _start_planner_pipeline(g)
+        disc = {"circle": {"center": [0.3, 0.05], "radius": 0.08}}
+        g.publish(OBSTACLES, obstacle_markers([disc]))
+        g.spin_until(lambda: len(planner.obstacles) == 1, "the obstacle")
+        g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.6, 0.05, 0.0))
+        g.spin_until(lambda: plans, "a plan around the disc", timeout=60)
+        rows = soles_from_pose_array(plans[-1])
+        clearance = np.hypot(rows[:, 0] - 0.3, rows[:, 1] - 0.05) - 0.08
+        assert clearance.min() > 0.0                      # sole origins outside the disc
+        assert np.allclose(rows[-2:, :2].mean(axis=0), [0.6, 0.05], atol=1e-6)
+        # a goal inside the obstacle: one-line ERROR, no new plan
+        n = len(plans)
+        g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.3, 0.05, 0.0))
+        g.spin_until(lambda: any("refused" in s.message for s in
+                                 g.status("footstep_planner", DiagnosticStatus.ERROR)),
+                     "an ERROR", timeout=60)
+        msg = g.status("footstep_planner", DiagnosticStatus.ERROR)[-1].message
+        assert "\n" not in msg and "0.3" in msg
+        assert len(plans) == n
