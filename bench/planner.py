@@ -1,11 +1,13 @@
 """Footstep planner bench (issue 6 targets): a 3 m goal among 5 obstacles (time, step count vs
-the lower bound distance / longest step), open-floor step counts, and 200 random goal/obstacle
-sets (infeasible steps must be 0; unreachable ones reported with their one-line error).
+the lower bound distance / longest step), open-floor step counts, goals behind / beside the robot,
+obstacles squarely in the way, and N random goal/obstacle sets (infeasible steps must be 0;
+unreachable ones reported with their one-line error; time p50 / p95 / max).
 
-    .venv/bin/python bench/planner.py [--random N]
+    .venv/bin/python bench/planner.py [--random N] [--random-expansions M]
 """
 
 import argparse
+import dataclasses
 import math
 import time
 
@@ -42,6 +44,8 @@ def clearance_violations(plan, nao, obstacles, margin):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--random", type=int, default=200)
+    ap.add_argument("--random-expansions", type=int, default=5000,
+                    help="max_expansions for the random sets (bounds a walled-in goal's search)")
     args = ap.parse_args()
     nao, params, cfg = NaoModel(), load_pattern_params(None), load_planner_config()
     longest = cfg.step_x[1]
@@ -67,8 +71,28 @@ def main():
         print(f"open floor goal {np.round(g, 3).tolist()}: {len(p.steps)} steps, bound {b:.1f} "
               f"({len(p.steps) / b - 1:+.0%}, target <= +20%), {1e3 * dt:.0f} ms")
 
+    hard = {"behind, turn around (-1, 0.05, pi)": ((-1.0, 0.05, math.pi), []),
+            "behind, same yaw (-1, 0.05, 0)": ((-1.0, 0.05, 0.0), []),
+            "beside (0, 1.05, pi/2)": ((0.0, 1.05, math.pi / 2), []),
+            "beside (0, -0.95, 0)": ((0.0, -0.95, 0.0), []),
+            "behind-diagonal (-1, -1, -2)": ((-1.0, -1.0, -2.0), []),
+            "circle r 0.3 in the way (2, 0.05, 0)": ((2.0, 0.05, 0.0), [circle((1.0, 0.05), 0.3)]),
+            "wall 1.1 m in the way (2, 0.05, 0)":
+                ((2.0, 0.05, 0.0), [polygon([(0.8, -0.5), (1.0, -0.5), (1.0, 0.6), (0.8, 0.6)])]),
+            "circle in the way behind (-1.5, 0.05, pi)":
+                ((-1.5, 0.05, math.pi), [circle((-0.7, 0.05), 0.25)])}
+    for name, (g, obs) in hard.items():
+        t = time.perf_counter()
+        p = plan_to_goal(initial_stance(), g, params, nao, obstacles=obs)
+        dt = time.perf_counter() - t
+        print(f"{name}: {len(p.steps)} steps, cost {p.cost:.1f}, {p.expansions} expansions, "
+              f"{1e3 * dt:.0f} ms")
+
+    rcfg = dataclasses.replace(cfg, max_expansions=args.random_expansions)
     rng = np.random.default_rng(6)
-    infeasible = unreachable = inside = ok = 0
+    dts = []
+    infeasible = ok = 0
+    kinds = {}
     t0 = time.perf_counter()
     messages = {}
     for _ in range(args.random):
@@ -82,19 +106,21 @@ def main():
                 r = rng.uniform(0.05, 0.2)
                 a = rng.uniform(0, 2 * math.pi) + np.array([0, 2.1, 4.2])
                 obs.append(polygon(c + r * np.column_stack([np.cos(a), np.sin(a)])))
+        t = time.perf_counter()
         try:
-            p = plan_to_goal(initial_stance(), g, params, nao, obstacles=obs)
+            p = plan_to_goal(initial_stance(), g, params, nao, obstacles=obs, config=rcfg)
         except PlannerError as exc:
+            dts.append(time.perf_counter() - t)
             msg = str(exc)
             assert "\n" not in msg
-            kind = ("inside" if "inside" in msg else "unreachable" if "unreachable" in msg
-                    else "near obstacle" if "closer than" in msg else "other")
+            kind = ("inside" if "inside" in msg else
+                    "walled in" if "close every way" in msg else
+                    "search exhausted" if "expansions" in msg else
+                    "near obstacle" if "closer than" in msg else "other")
+            kinds[kind] = kinds.get(kind, 0) + 1
             messages.setdefault(kind, msg)
-            if kind == "inside":
-                inside += 1
-            else:
-                unreachable += 1
             continue
+        dts.append(time.perf_counter() - t)
         ok += 1
         try:
             if p.steps:
@@ -102,9 +128,12 @@ def main():
         except FootstepError:
             infeasible += 1
         infeasible += clearance_violations(p, nao, obs, cfg.margin)
-    print(f"{args.random} random goal/obstacle sets in {time.perf_counter() - t0:.1f} s: "
-          f"{ok} planned, {infeasible} infeasible steps (target 0), {inside} goals in or near "
-          f"an obstacle and {unreachable} unreachable, each refused with a one-line error")
+    dts = 1e3 * np.array(dts)
+    print(f"{args.random} random goal/obstacle sets in {time.perf_counter() - t0:.1f} s "
+          f"(max_expansions {args.random_expansions}): {ok} planned, {infeasible} infeasible "
+          f"steps (target 0); refused with a one-line error: {kinds}; time per goal p50 "
+          f"{np.percentile(dts, 50):.0f} ms, p95 {np.percentile(dts, 95):.0f} ms, "
+          f"max {dts.max():.0f} ms")
     for kind, msg in messages.items():
         print(f"  e.g. ({kind}): {msg}")
 

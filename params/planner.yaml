@@ -25,7 +25,11 @@ costs:                 # in steps: a plain forward step costs `step`
   head_yaw: 3.0        # extra per rad of head yaw needed beyond the HeadYaw range, per step
 head_yaw_range: null   # rad, |HeadYaw| usable to look at the landmark; null: the HeadYaw joint
                        # limits of params/nao.yaml (+-120 deg, seed Appendix E)
-heuristic_weight: 2.0
+heuristic_weight: 2.0  # epsilon of weighted A* on h = max(lower bound, estimate_weight x estimate)
+estimate_weight: 1.0   # the sustained-gait estimate's weight (0: the admissible bound alone and
+                       # cost <= epsilon x best; 1: behind / beside goals in tens of ms instead
+                       # of seconds, no strict bound: see the module docstring)
+heuristic_slack: 1.05  # the bound's per-step motion rates x this (start stance, closing steps)
 max_expansions: 30000
 resolution: [0.02, 0.02, 0.1]   # lattice cell (m, m, rad) of the closed set
-estimate_weight: 1.0
+grid: {resolution: 0.04, pad: 0.8}   # m: floor grid of the obstacle distance and clearance

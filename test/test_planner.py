@@ -180,6 +180,39 @@ def test_random_goals_feasible_or_one_line_error(gx, gy, gt, ox, oy, r, poly, pa
         _check_clear(plan, nao, [_obs_dict(o) for o in obs], cfg.margin)
 
 
+@settings(max_examples=25, derandomize=True, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(goal=st.tuples(st.floats(-1.0, 2.0), st.floats(-1.0, 1.0), st.floats(-math.pi, math.pi)),
+       obs=st.lists(st.tuples(st.floats(-1.0, 2.0), st.floats(-1.0, 1.0), st.floats(0.05, 0.2),
+                              st.floats(0.0, 2.0 * math.pi), st.booleans()),
+                    min_size=5, max_size=5))
+def test_random_goals_among_five_obstacles(goal, obs, params, nao, cfg):
+    """The bench's random sets (bench/planner.py --random): a plan passes validate_plan and keeps
+    every sole and swing sweep clear (independent geometry above), or the error is one line and
+    names the goal or the obstacle."""
+    import dataclasses
+    small = dataclasses.replace(cfg, max_expansions=2000)
+    shapes = [circle((x, y), r) if round_ else
+              polygon([(x + r * math.cos(a + k * 2.1), y + r * math.sin(a + k * 2.1))
+                       for k in range(3)])
+              for x, y, r, a, round_ in obs]
+    try:
+        plan = plan_to_goal(initial_stance(), goal, params, nao, obstacles=shapes, config=small)
+    except PlannerError as exc:
+        msg = str(exc)
+        assert "\n" not in msg
+        assert ("inside obstacle" in msg or "unreachable" in msg or "closer than" in msg), msg
+        assert f"({goal[0]:.3f}, {goal[1]:.3f})" in msg or "obstacle" in msg, msg
+        return
+    if plan.steps:
+        validate_plan(plan, nao, params.com_height)
+        _check_clear(plan, nao, [_obs_dict(o) for o in shapes], cfg.margin)
+        last = {f.side: f for f in plan.steps}
+        mid = 0.5 * (last.get("left", plan.initial["left"]).position
+                     + last.get("right", plan.initial["right"]).position)
+        assert np.allclose(mid, goal[:2], atol=1e-9)
+
+
 def test_node_call_signature(params, nao):
     """The ROS node calls plan_to_goal(stance, goal, pattern, nao, limits, first=...)."""
     lim = PlannerLimits.from_dict({"max_forward": 0.05, "max_backward": 0.03,

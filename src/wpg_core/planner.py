@@ -4,22 +4,42 @@
 plans footsteps from ``stance`` to the goal pose (x, y, θ) of the mid-stance frame
 (CONTRACT.md), ending with both feet side by side at the goal (``separation`` apart).
 
-Search state: the last placed foot (side, x, y, θ) and the foot that stands beside it. An action
-is one step of the other foot, a landing pose (s_x, s_y, s_θ) in the support sole frame from the
-lattice of params/planner.yaml (forward, backward, side and turning steps within NAO's limits).
-Every action is checked once against :func:`~wpg_core.footsteps.validate_plan`'s pair bounds
-(reach, crossing, sole overlap, 30°) — they only depend on the relative pose — so the search only
-checks obstacles: the landing sole (distance ≥ margin) and the swing sweep (the segment between
-the old and new sole centres, inflated by half the sole width + margin).
+Search state: the last placed foot (side, x, y, θ) and the foot that stands beside it; closed
+set on ``resolution`` cells, one int key each. An action is one step of the other foot, a landing
+pose (s_x, s_y, s_θ) in the support sole frame from the lattice of params/planner.yaml. Every
+action is checked once against :func:`~wpg_core.footsteps.validate_plan`'s pair bounds (reach,
+crossing, sole overlap, 30°), so the search only checks obstacles: the landing sole (distance ≥
+margin) and the swing sweep (the segment between the old and new sole centres, inflated by half
+the sole width + margin); a floor grid's clearance passes the clearly free ones, the rest get the
+exact distance.
 
-Cost per step: ``step`` + ``backward``·(backward |x|) + ``side``·(opening wider than the stance) +
-``turn``·|s_θ| + ``head_yaw``·(head yaw needed to face the landmark beyond the HeadYaw range).
-Heuristic (in steps, admissible: every step costs ≥ 1): max(d / d_max, |Δψ| / ψ_max), d and Δψ
-the distance and yaw between the current and goal mid-stance frames, d_max and ψ_max the largest
-motion of the mid-stance frame in one step over all pairs of consecutive actions. The search is
-weighted A* (ε = ``heuristic_weight``; the plan costs at most ε times the best). From any state
-whose support foot can reach the goal pose of the other foot, a "close" successor finishes with
-that foot at its goal and, if needed, the support foot beside it.
+Cost per step (closing steps too): ``step`` + ``backward``·(backward |x|) + ``side``·(opening
+wider than the stance) + ``turn``·|s_θ| + ``head_yaw``·(head yaw beyond the HeadYaw range).
+
+Heuristic, h = max(L, κ·E) (κ = ``estimate_weight``), searched by weighted A* (ε =
+``heuristic_weight``). The old max(d/d_max, |Δψ|/ψ_max) ignored heading: a goal behind cost a
+search of every turn-in-place state (1–44 s). Why this one:
+
+* L, a lower bound. (1) Turn and walk: over every pair of consecutive lattice steps, the most
+  progress of the mid-stance frame per unit of cost along a direction φ from its heading, r(φ)
+  (the mean cost of the pair pays: a splayed step's gain shows in the next one), and the most yaw
+  per unit of cost, ω. Relaxation: φ moves at ω towards 0 and back to the goal's, progress r(φ);
+  its least cost has a closed form (two tabulated integrals of r). (2) With obstacles, a sole
+  centre never comes closer than half the sole width + margin to one (sweep check), so each foot
+  centre's path is at least its 16-connected grid distance to its goal centre around the inflated
+  obstacles (scipy Dijkstra, the grid's error taken off); an infinite one proves the goal walled in
+  (the one-line error, at once). L is admissible up to ``heuristic_slack`` (the start stance and
+  the closing step need not be lattice steps) and one step of the final turn.
+* E, an estimate: the cheapest of turn-walk-turn forward, backward or sideways at the lattice's
+  sustained gait rates (forward x_max per ``step``, back steps, open-close side steps, splay-toe-in
+  turns); with obstacles along the grid's shortest way (its direction a few cells ahead, its
+  arrival direction and the bend between them). E is not a bound (mixed gaits, e.g. diagonal,
+  can be cheaper), so with κ > 0 the ε-bound (cost ≤ ε·best) does not hold strictly; κ = 0 gives
+  it back. Measured (bench/planner.py): open-floor plans within 2–13 % of distance / longest step
+  and behind / beside goals in ~20–60 ms (30–45 expansions) instead of 2–44 s.
+
+From any state whose support foot can reach the goal pose of the other foot, a "close" successor
+finishes with that foot at its goal and, if needed, the support foot beside it.
 """
 
 from __future__ import annotations
@@ -394,8 +414,6 @@ class _Lattice:
             cmax = max(cmax, 0.5 * float(np.max(np.linalg.norm(cn[None] - co[:, None], axis=2)
                                                 / cost)))
         pts = np.vstack(pts)
-        from scipy.spatial import ConvexHull       # the support function only needs the hull
-        pts = pts[ConvexHull(pts).vertices]
         self.omega = slack * float(np.max(np.abs(self.acts[:, 2]) / self.cost))   # rad / cost
         self.c_rate = slack * cmax                                   # m of centre-mid / cost
         rho = float(np.max(np.linalg.norm(pts, axis=1)))
@@ -448,8 +466,7 @@ def _mirror(v, sgn):
     return np.array([v[0], sgn * v[1]])
 
 
-_TRACE = None
-_PHI_BINS = 721     # table of r(φ) on [0, π]: 0.25° bins
+_PHI_BINS = 361     # table of r(φ) on [0, π]: 0.5° bins
 
 
 _LATTICES: dict = {}
@@ -500,15 +517,15 @@ _ARRIVAL = 0.3       # m before the goal where the grid path's arrival direction
 
 class _FloorGrid:
     """The floor around start, goal and obstacles on a square grid: exact clearance (distance to
-    the nearest obstacle) at every cell, and per goal sole centre the shortest 8-connected
-    distance to it (Dijkstra, scipy) over the cells a sole centre may cross.
+    the nearest obstacle) at every cell, and per goal sole centre the shortest 16-connected
+    distance to it (16-connected Dijkstra, scipy) over the cells a sole centre may cross.
 
     Soundness: a sole centre never comes closer than half the sole width + margin to an
     obstacle (the swing sweep check; a landed sole is ≥ margin away, so its centre is ≥ margin +
     half its width). A cell is blocked only if its clearance is below that minus half a cell
     diagonal, so every path a sole centre can take crosses free, 8-adjacent cells: an infinite
-    grid distance proves the goal unreachable, and (D − res) / K8 bounds the path length below
-    (K8 = 1/cos 22.5°, the 8-connected grid's worst length ratio)."""
+    grid distance proves the goal unreachable, and (D − res) / K16 bounds the path length below
+    (K16 = 1/cos(atan(1/2)/2), the 16-connected grid's worst length ratio)."""
 
     def __init__(self, pts, obstacles, need, goal_centres, res, pad, arrival):
         from scipy.sparse import coo_matrix
@@ -814,7 +831,7 @@ class _Search:
         closed = set()
         expansions = 0
         while openl:
-            _, hv, _, idx = heapq.heappop(openl)
+            _, _, _, idx = heapq.heappop(openl)
             side_f, f, o, parent, g, fin = nodes[idx]
             if fin is not None:           # a goal node
                 return self._unwind(nodes, idx), g, expansions
@@ -823,8 +840,6 @@ class _Search:
                 continue
             closed.add(k)
             expansions += 1
-            if _TRACE is not None:
-                _TRACE.append((side_f, *f, g, hv))
             if expansions > self.cfg.max_expansions:
                 break
             done = self.finish(side_f, f, o)
