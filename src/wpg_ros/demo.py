@@ -23,10 +23,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 SETTLE_SAMPLES = 30          # after the plan's end: the CoM must be still for this many samples
 STILL_SPEED = 1e-4           # m/s
-RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured")
+RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
 
 
 class DemoError(RuntimeError):
@@ -77,6 +78,7 @@ class Monitor:
         self.t_ns, self.pattern = t_ns, pattern
         self.errors: list[str] = []
         self.warnings: list[str] = []
+        self.planner_status = ""
         self.plan_msg = None
         self.last_command = None
         self.commands = 0
@@ -112,6 +114,8 @@ class Monitor:
         from diagnostic_msgs.msg import DiagnosticStatus
 
         for st in msg.status:
+            if st.name.lstrip("/") == "footstep_planner":
+                self.planner_status = st.message
             text = f"{st.name.lstrip('/')}: {st.message}"
             if st.level == DiagnosticStatus.ERROR and text not in self.errors:
                 self.errors.append(text)
@@ -161,22 +165,25 @@ class Monitor:
 
 
 def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0, 0.5),
-              plots: bool = False,
+              obstacles=None, plots: bool = False,
               realtime: bool = False, timeout: float = 300.0, quiet: bool = False,
               node_params=None, hal_params=None, fail_on_error: bool = True,
               expect_walk: bool = True, on_walking=None, on_walking_sample: int = 50) -> dict:
     """Run the suite once (see the module docstring); returns the summary dict.
 
     ``footsteps``: absolute sole poses (x, y, θ) to walk via /wpg/footstep_goals instead of a
-    goal. ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
+    goal. ``obstacles``: the contract's obstacle list (``[{circle: ...}, {polygon: ...}]``),
+    sent on /wpg/obstacles before the goal. ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
     (fault and replanning tests).
     Raises DemoError on a fault (after stopping every process; no summary written).
     """
     import rclpy
     from rclpy.context import Context
 
-    from wpg_msgs_py.convert import point_stamped, pose_array_from_soles, pose_stamped_from_xytheta
-    from wpg_msgs_py.topics import FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, TOPICS, CLOCK_TOPIC
+    from wpg_msgs_py.convert import (obstacle_markers, point_stamped, pose_array_from_soles,
+                                     pose_stamped_from_xytheta)
+    from wpg_msgs_py.topics import (FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, OBSTACLES, TOPICS,
+                                    CLOCK_TOPIC)
 
     from .env import ros_environment
     from .pipeline import load_pattern, period_ns
@@ -209,6 +216,11 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
             procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
             mon.wait_subscribers(LANDMARK, 2, procs, 30.0)       # head_tracker + recorder
             mon.publish(LANDMARK, point_stamped(landmark, 0.0))
+            if obstacles:
+                mon.wait_subscribers(OBSTACLES, 2, procs, 30.0)  # planner + recorder
+                mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
+                procs.wait_for(lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
+                               30.0, "footstep_planner to take the obstacles", spin=mon.spin)
             if footsteps is not None:
                 topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
             else:
@@ -431,11 +443,21 @@ def _cmd_demo(args) -> int:
         goal, landmark = check_inputs(args.goal, args.landmark)
     except (ValueError, FootstepError) as exc:
         raise CliError(str(exc)) from None
+    obstacles = None
+    if args.obstacles:
+        from wpg_core.planner import PlannerError, load_obstacles
+        try:
+            load_obstacles(args.obstacles)          # the one-line error before anything starts
+        except PlannerError as exc:
+            raise CliError(str(exc)) from None
+        with open(args.obstacles, encoding="utf-8") as f:
+            obstacles = yaml.safe_load(f)["obstacles"]
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
     try:
-        summary = run_suite(out, goal=goal, landmark=landmark, realtime=args.realtime,
+        summary = run_suite(out, goal=goal, landmark=landmark, obstacles=obstacles,
+                            realtime=args.realtime,
                             timeout=args.timeout, plots=True,
                             hal_params={"backend": args.backend,
                                         "initial_posture": start_posture()})
@@ -474,6 +496,8 @@ def add_parser(sub) -> None:
                    metavar=("X", "Y", "THETA"), help="goal of the mid-stance frame (m, m, rad)")
     p.add_argument("--landmark", nargs=3, type=float, default=(1.0, 1.0, 0.5),
                    metavar=("X", "Y", "Z"), help="world point the head looks at")
+    p.add_argument("--obstacles", default=None,
+                   help="obstacle file (the `wpg plan` format), sent on /wpg/obstacles")
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--realtime", action="store_true",
                    help="real time (nao_hal's wall-clock timer) instead of lock-step sim time")
