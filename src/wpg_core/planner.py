@@ -30,8 +30,8 @@ search of every turn-in-place state (1–44 s). Why this one:
   obstacles (scipy Dijkstra, the grid's error taken off); an infinite one proves the goal walled in
   (the one-line error, at once). L is admissible up to ``heuristic_slack`` (the start stance and
   the closing step need not be lattice steps) and one step of the final turn.
-* E, an estimate: the cheapest of turn-walk-turn forward, backward or sideways at the lattice's
-  sustained gait rates (forward x_max per ``step``, back steps, open-close side steps, splay-toe-in
+* E, an estimate: the cheapest of turn-walk-turn forward, backward or sideways, or forward/back
+  plus side steps without facing the goal, at the lattice's sustained gait rates (forward x_max per ``step``, back steps, open-close side steps, splay-toe-in
   turns); with obstacles along the grid's shortest way (its direction a few cells ahead, its
   arrival direction and the bend between them). E is not a bound (mixed gaits, e.g. diagonal,
   can be cheaper), so with κ > 0 the ε-bound (cost ≤ ε·best) does not hold strictly; κ = 0 gives
@@ -440,14 +440,19 @@ class _Lattice:
 
     def cost_estimate(self, d, a, b, dpsi):
         """Cost of the cheapest of: turn to face the goal (a), walk d forward, turn to the goal
-        yaw (b); the same backwards; sideways; at the gait rates (not a bound: mixed gaits, e.g.
-        diagonal, can be cheaper)."""
+        yaw (b); the same backwards; sideways; forward/back plus sideways without facing it; at
+        the gait rates (not a bound: other mixes can be cheaper)."""
         w = self.w_turn
         fwd = (a + b) / w + d / self.v_fwd
         back = (2.0 * math.pi - a - b) / w + d / self.v_back
         a_s, b_s = np.abs(a - 0.5 * math.pi), np.abs(b - 0.5 * math.pi)
         side = (a_s + b_s) / w + d / self.v_side
-        return np.maximum(np.minimum(np.minimum(fwd, back), side), dpsi / w)
+        # no turn to face it: forward / back and side steps mixed (short goals), turning on the way
+        along, across = d * np.abs(np.cos(a)), d * np.abs(np.sin(a))
+        mixed = (np.where(a < 0.5 * math.pi, along / self.v_fwd, along / self.v_back)
+                 + across / self.v_side + dpsi / w)
+        best = np.minimum(np.minimum(np.minimum(fwd, back), side), mixed)
+        return np.maximum(best, dpsi / w)
 
     def cost_lower_bound(self, d, a, b, dpsi):
         """Least cost to move the mid-stance frame d metres towards a point seen at |φ| = a from
