@@ -1,6 +1,6 @@
-"""A new goal during a walk: replanned from the next footstep boundary after the stage-1 frontier,
-the walked steps kept, CoM continuous, the walk ends still with the mid-stance frame at the new
-goal (issue 4, item 2).
+"""A new goal and a new landmark during a walk: replanned from the next footstep boundary after
+the stage-1 frontier, the walked steps kept, CoM continuous, the walk ends still with the
+mid-stance frame at the new goal; the gaze turns to the new landmark smoothly (issue 4, item 2).
 
 The new goal lies ahead of the walking robot: a goal behind or beside it takes the A* planner
 seconds (its heuristic ignores heading, see README), during which the first walk may end."""
@@ -14,21 +14,24 @@ from wpg_core.model import NaoModel
 
 FIRST_GOAL = (0.60, 0.0, 0.0)
 NEW_GOAL = (0.80, 0.20, 0.3)
+NEW_LANDMARK = (1.5, -0.5, 0.5)
 
 # A child process publishes the new goal on /goal_pose (the launcher's env: same DDS domain).
 PUBLISH_GOAL = textwrap.dedent(f"""
     import time, rclpy
-    from wpg_msgs_py.convert import pose_stamped_from_xytheta
-    from wpg_msgs_py.topics import GOAL_POSE
+    from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
+    from wpg_msgs_py.topics import GOAL_POSE, LANDMARK
     rclpy.init()
     node = rclpy.create_node("replan_goal")
     pub = node.create_publisher(GOAL_POSE.type, GOAL_POSE.name, GOAL_POSE.qos)
+    lm = node.create_publisher(LANDMARK.type, LANDMARK.name, LANDMARK.qos)  # latched
     deadline = time.monotonic() + 20.0
     # the planner and the recorder (reliable, volatile: a message before matching is lost)
     while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(0.5)        # let the subscribers match us too
     pub.publish(pose_stamped_from_xytheta(*{NEW_GOAL!r}))
+    lm.publish(point_stamped({NEW_LANDMARK!r}))
     while True:            # stay alive: the launcher treats an exited child as a fault
         time.sleep(0.2)
 """)
@@ -42,7 +45,7 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
 
     run_suite(tmp_path, goal=FIRST_GOAL, quiet=True, on_walking=send_new_goal,
               on_walking_sample=300)
-    data, plan, start, _ = recorded_walk(tmp_path / "run.mcap")
+    data, plan, start, landmark = recorded_walk(tmp_path / "run.mcap")
 
     # two plans with the same start: the replan kept the walked prefix and changed the rest
     from wpg_ros.mcap_io import read_messages
@@ -82,3 +85,39 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     assert np.all(np.isfinite(q))
     assert np.all(q >= nao.lower - 1e-9) and np.all(q <= nao.upper + 1e-9)
     assert np.all(np.abs(np.diff(q, axis=0)) <= nao.velocity_limit * 0.01 + 1e-9)
+
+    # the gaze: on the first landmark before the change, then it turns to the new one at
+    # most angular_speed (head_tracker) plus the walk's own head motion, and ends on it
+    import pinocchio as pin
+
+    from wpg_ros.node_base import load_params_section
+    from wpg_ros.pipeline import NODES_PARAMS
+
+    np.testing.assert_allclose(landmark, NEW_LANDMARK)
+    speed = load_params_section(NODES_PARAMS, "head_tracker")["angular_speed"]
+    base = data["/wpg/base_pose"]
+    ks = sorted(set(cmd) & set(base))
+    data_fk = nao.model.createData()
+    fid = nao.model.getFrameId("head")
+    axes, heads = [], []
+    for k in ks:
+        pin.framesForwardKinematics(nao.model, data_fk, np.concatenate([base[k], cmd[k]]))
+        M = data_fk.oMf[fid]
+        axes.append(M.rotation[:, 0].copy())   # (a view into data_fk otherwise)
+        heads.append(M.translation.copy())
+    axes, heads = np.array(axes), np.array(heads)
+
+    def error_to(p):
+        d = np.asarray(p) - heads
+        cos = np.einsum("ij,ij->i", axes, d) / np.linalg.norm(d, axis=1)
+        return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+    old, new = error_to((1.0, 1.0, 0.5)), error_to(NEW_LANDMARK)
+    turn = np.flatnonzero(old > 1.0)[0]                # the first sample off the old landmark
+    assert turn > 100                                  # looked at the old one until the change
+    assert old[:turn].max() <= 1.0
+    assert new[-50:].max() < 1.0                       # and ends on the new one
+    step = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", axes[1:], axes[:-1]), -1, 1)))
+    # aim turn (angular_speed T) + the walk's own head rotation (< 0.5 deg per sample: 0.44
+    # before the change in this walk); a jump to the new landmark would be ~80 deg
+    assert step[turn - 1:].max() <= np.degrees(speed * 0.01) + 0.5, step.max()
