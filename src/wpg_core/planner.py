@@ -48,6 +48,7 @@ import dataclasses
 import heapq
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -118,8 +119,20 @@ class PlannerConfig:
 
 
 def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
-    """Read params/planner.yaml (or ``path``); one-line PlannerError on a bad file."""
+    """Read params/planner.yaml (or ``path``); one-line PlannerError on a bad file.
+
+    Parsed once per file version (path, mtime, size): the YAML parse costs ~10 ms, a tenth
+    of a plan among obstacles."""
     path = Path(path) if path else PLANNER_PARAMS
+    try:
+        st = path.stat()
+    except OSError as exc:
+        raise PlannerError(f"{path}: cannot read ({exc.strerror})") from None
+    return _load_planner_config(path.resolve(), st.st_mtime_ns, st.st_size)
+
+
+@lru_cache(maxsize=16)
+def _load_planner_config(path: Path, mtime_ns: int, size: int) -> PlannerConfig:
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except OSError as exc:
