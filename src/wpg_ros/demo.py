@@ -376,9 +376,15 @@ def summary_from_mcap(path, plots_dir: Path | None = None) -> dict:
     summary = summarize(result, nao)
     summary.update(_measured_figures(data, result, start))
     if plots_dir is not None:               # the offline figures, from what was recorded
+        from wpg_msgs_py.convert import obstacles_from_markers
+
+        from .mcap_io import read_messages
         from .plots import write_all
 
-        write_all(result, nao, Path(plots_dir), "wpg demo")
+        obstacles = []
+        for _, _, msg in read_messages(path, topics=["/wpg/obstacles"]):
+            obstacles = obstacles_from_markers(msg)           # the last set sent
+        write_all(result, nao, Path(plots_dir), "wpg demo", obstacles)
     for key in ("ik_converged_fraction", "ik_iterations_mean", "compute_time_per_sample_ms"):
         summary.pop(key, None)
     all_cmd = np.array(list(data.get("/joint_commands", {}).values()))

@@ -73,9 +73,19 @@ def _sole_outline(nao: NaoModel, side: str, x: float, y: float, yaw: float) -> n
     return np.vstack([pts, pts[:1]])
 
 
-def plot_top_view(result, nao: NaoModel, path: Path, title: str = "") -> None:
-    """Footsteps, ZMP reference, CoM paths, landmark and a few gaze rays, seen from above."""
+def plot_top_view(result, nao: NaoModel, path: Path, title: str = "", obstacles=()) -> None:
+    """Footsteps, ZMP reference, CoM paths, landmark, obstacles (the contract's file form) and
+    a few gaze rays, seen from above."""
     fig, ax = plt.subplots(figsize=(7, 7))
+    for n, item in enumerate(obstacles):
+        label = "obstacle" if n == 0 else None
+        if "circle" in item:
+            c = item["circle"]
+            ax.add_patch(plt.Circle(c["center"], c["radius"], color="0.4", alpha=0.4,
+                                    label=label))
+        else:
+            ax.add_patch(plt.Polygon(np.asarray(item["polygon"]), color="0.4", alpha=0.4,
+                                     label=label))
     plan = result.timeline.plan
     for fs in [*plan.initial.values(), *plan.steps]:
         outline = _sole_outline(nao, fs.side, fs.x, fs.y, fs.theta)
@@ -158,13 +168,14 @@ def plot_stick_strip(result, nao: NaoModel, path: Path, title: str = "", frames:
     plt.close(fig)
 
 
-def write_all(result, nao: NaoModel, out_dir: Path, title: str = "") -> list[Path]:
+def write_all(result, nao: NaoModel, out_dir: Path, title: str = "", obstacles=()
+              ) -> list[Path]:
     """Every figure of a walk into ``out_dir``; returns the paths written."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: out_dir / f"{name}.png" for name in ("x", "y", "zmp_error", "top", "strip")}
     plot_axis(result, 0, paths["x"], title)
     plot_axis(result, 1, paths["y"], title)
     plot_zmp_error(result, paths["zmp_error"], title)
-    plot_top_view(result, nao, paths["top"], title)
+    plot_top_view(result, nao, paths["top"], title, obstacles)
     plot_stick_strip(result, nao, paths["strip"], title)
     return list(paths.values())
