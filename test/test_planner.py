@@ -259,3 +259,23 @@ def test_wpg_plan_refuses_goal_in_obstacle(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err == "wpg: error: goal (0.500, 0.100) is inside obstacle 1", err
     assert not out.exists()
+
+
+def test_point_distance_to_obstacles_by_hand_and_as_a_degenerate_segment():
+    """The floor grid's point path of _poly_distance: hand-worked values, and the same as the
+    segment path on a zero-length segment."""
+    from wpg_core.planner import _poly_distance
+
+    square = polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
+    disc = circle([0.0, 0.0], 0.5)
+    pts = np.array([[2.0, 0.5], [2.0, 2.0], [0.5, 0.5], [-0.3, 0.5], [0.0, -2.0]])
+    np.testing.assert_allclose(_poly_distance(pts[:, None, :], square),
+                               [1.0, math.sqrt(2.0), 0.0, 0.3, 2.0], atol=1e-12)
+    np.testing.assert_allclose(_poly_distance(pts[:, None, :], disc),
+                               np.hypot(pts[:, 0], pts[:, 1]) - 0.5, atol=1e-12)
+    rng = np.random.default_rng(3)
+    p = rng.uniform(-2, 3, size=(200, 2))
+    for obs in (square, disc, polygon([[0.2, 0.1], [0.9, 0.4], [0.1, 0.8]])):
+        seg = np.repeat(p[:, None, :], 2, axis=1)
+        np.testing.assert_allclose(_poly_distance(p[:, None, :], obs),
+                                   _poly_distance(seg, obs), atol=1e-12)

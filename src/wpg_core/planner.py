@@ -283,9 +283,17 @@ def _poly_distance(shapes: np.ndarray, obs: Obstacle) -> np.ndarray:
     """Distance from each shape (K, m, 2) — a convex polygon (m ≥ 3, CCW), a segment (m = 2) or a
     point (m = 1) — to an obstacle; ≤ 0 when they touch or overlap."""
     K, m, _ = shapes.shape
-    a = shapes
-    b = np.roll(shapes, -1, axis=1) if m > 2 else (shapes[:, ::-1] if m == 2 else shapes)
     v = obs.vertices
+    if m == 1:   # points (the floor grid's cells): |p - c| - r, or the distance to the outline
+        p = shapes[:, 0]
+        if obs.kind == "circle":
+            return np.hypot(p[:, 0] - v[0, 0], p[:, 1] - v[0, 1]) - obs.radius
+        w = np.roll(v, -1, axis=0)
+        d = _point_seg(p[:, None, :], v[None], w[None]).min(axis=1)
+        inside = np.all(_cross((w - v)[None], p[:, None, :] - v[None]) >= 0.0, axis=1)
+        return np.where(inside, 0.0, d)
+    a = shapes
+    b = np.roll(shapes, -1, axis=1) if m > 2 else shapes[:, ::-1]
     if obs.kind == "circle":
         d = _point_seg(v[0][None, None, :], a, b).min(axis=1) - obs.radius
         if m > 2:   # centre inside the polygon
