@@ -20,9 +20,19 @@ def _wpg(*args, timeout=60):
 
 def test_demo_refuses_bad_input_before_starting(tmp_path):
     out = tmp_path / "x"
+    disc = tmp_path / "disc.yaml"
+    disc.write_text("obstacles:\n  - circle: {center: [0.3, 0.05], radius: 0.1}\n")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("obstacles:\n  - circle: {center: [0.3, 0.05], radius: -1}\n")
     for args, needle in ((["--goal", "nan", "0", "0"], "--goal"),
                          (["--landmark", "1", "inf", "0"], "--landmark"),
-                         (["--goal", "0", "0.05", "0"], "already stands")):
+                         (["--goal", "0", "0.05", "0"], "already stands"),
+                         (["--goal", "0.3", "0.05", "0", "--obstacles", str(disc)],
+                          "inside obstacle 1"),
+                         (["--obstacles", str(bad)], "obstacle 1"),
+                         (["--cmd-vel", "0.05", "nan", "0"], "--cmd-vel"),
+                         (["--cmd-vel", "0.05", "0", "0", "--cmd-vel-time", "0"],
+                          "--cmd-vel-time")):
         proc = _wpg("demo", *args, "--out", str(out))
         assert proc.returncode == 2, proc.stderr
         lines = proc.stderr.strip().splitlines()

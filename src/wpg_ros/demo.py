@@ -44,8 +44,9 @@ def _finite3(values, what: str) -> np.ndarray:
     return v
 
 
-def check_inputs(goal, landmark, footsteps=None):
-    """Refuse bad input before any process starts (ValueError / FootstepError, one line)."""
+def check_inputs(goal, landmark, footsteps=None, obstacles=None):
+    """Refuse bad input before any process starts (ValueError / FootstepError, one line);
+    ``goal=None`` with ``footsteps=None``: a velocity walk (nothing to plan here)."""
     from wpg_core.footsteps import initial_stance
     from wpg_core.model import NaoModel
     from wpg_core.planner import plan_to_goal
@@ -53,9 +54,13 @@ def check_inputs(goal, landmark, footsteps=None):
     from .pipeline import load_pattern
 
     landmark = _finite3(landmark, "--landmark")
-    if footsteps is None:
+    if footsteps is None and goal is not None:
+        from wpg_core.planner import obstacles_from_dict
+
         goal = _finite3(goal, "--goal")
-        plan = plan_to_goal(initial_stance(), goal, load_pattern(None), NaoModel())
+        obs = obstacles_from_dict({"obstacles": obstacles}) if obstacles else ()
+        plan = plan_to_goal(initial_stance(), goal, load_pattern(None), NaoModel(),
+                            obstacles=obs)
         if not plan.steps:
             raise ValueError(f"--goal {goal.tolist()} is where the robot already stands")
     return goal, landmark
@@ -165,7 +170,7 @@ class Monitor:
 
 
 def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0, 0.5),
-              obstacles=None, plots: bool = False,
+              obstacles=None, cmd_vel=None, cmd_vel_time: float = 5.0, plots: bool = False,
               realtime: bool = False, timeout: float = 300.0, quiet: bool = False,
               node_params=None, hal_params=None, fail_on_error: bool = True,
               expect_walk: bool = True, on_walking=None, on_walking_sample: int = 50) -> dict:
@@ -173,7 +178,9 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
 
     ``footsteps``: absolute sole poses (x, y, θ) to walk via /wpg/footstep_goals instead of a
     goal. ``obstacles``: the contract's obstacle list (``[{circle: ...}, {polygon: ...}]``),
-    sent on /wpg/obstacles before the goal. ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
+    sent on /wpg/obstacles before the goal. ``cmd_vel``: (v_x, v_y, ω) instead of a goal, sent
+    on /cmd_vel; ``cmd_vel_time`` s into the walk an all-zero twist stops it.
+    ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
     (fault and replanning tests).
     Raises DemoError on a fault (after stopping every process; no summary written).
     """
@@ -182,8 +189,10 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
 
     from wpg_msgs_py.convert import (obstacle_markers, point_stamped, pose_array_from_soles,
                                      pose_stamped_from_xytheta)
-    from wpg_msgs_py.topics import (FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, OBSTACLES, TOPICS,
-                                    CLOCK_TOPIC)
+    from geometry_msgs.msg import Twist
+
+    from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, OBSTACLES,
+                                    TOPICS, CLOCK_TOPIC)
 
     from .env import ros_environment
     from .pipeline import load_pattern, period_ns
@@ -221,8 +230,13 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
                 mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
                 procs.wait_for(lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
                                30.0, "footstep_planner to take the obstacles", spin=mon.spin)
+            stop_at = None
             if footsteps is not None:
                 topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
+            elif cmd_vel is not None:
+                topic, msg = CMD_VEL, Twist()
+                msg.linear.x, msg.linear.y, msg.angular.z = map(float, cmd_vel)
+                stop_at = int(round(cmd_vel_time / pattern.sample_time))
             else:
                 topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
             mon.wait_subscribers(topic, 2, procs, 30.0)          # planner + recorder
@@ -237,12 +251,18 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
                 if fail_on_error and mon.errors:
                     raise DemoError(mon.errors[0])
                 window = mon.plan_window() or window
+                if (stop_at is not None and window is not None and mon.last_command
+                        is not None and mon.last_command >= window[0] + stop_at):
+                    mon.publish(CMD_VEL, Twist())          # all zeros: stop in a still stance
+                    say("wpg demo: sent a zero /cmd_vel; stopping ...")
+                    stop_at = None
                 if (on_walking is not None and window is not None and mon.last_command
                         is not None and mon.last_command >= window[0] + on_walking_sample):
                     on_walking(procs, mon.last_command - window[0])
                     on_walking = None
                 if window is not None and mon.last_command is not None:
-                    done = mon.last_command >= window[1] + SETTLE_SAMPLES and mon.still()
+                    done = (mon.last_command >= window[1] + SETTLE_SAMPLES and mon.still()
+                            and stop_at is None)
                     if time.monotonic() - last_print > 2.0:
                         last_print = time.monotonic()
                         k = mon.last_command - window[0]
@@ -445,10 +465,6 @@ def _cmd_demo(args) -> int:
             raise CliError("--backend mujoco: the mujoco backend is not available") from None
         except Exception:
             pass        # implemented (it needs arguments): nao_hal builds it
-    try:
-        goal, landmark = check_inputs(args.goal, args.landmark)
-    except (ValueError, FootstepError) as exc:
-        raise CliError(str(exc)) from None
     obstacles = None
     if args.obstacles:
         from wpg_core.planner import PlannerError, load_obstacles
@@ -458,11 +474,25 @@ def _cmd_demo(args) -> int:
             raise CliError(str(exc)) from None
         with open(args.obstacles, encoding="utf-8") as f:
             obstacles = yaml.safe_load(f)["obstacles"]
+    cmd_vel = None
+    if args.cmd_vel is not None:
+        try:
+            cmd_vel = _finite3(args.cmd_vel, "--cmd-vel")
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
+        if not (math.isfinite(args.cmd_vel_time) and args.cmd_vel_time > 0):
+            raise CliError(f"--cmd-vel-time {args.cmd_vel_time}: must be > 0 s")
+    try:
+        goal, landmark = check_inputs(None if cmd_vel is not None else args.goal,
+                                      args.landmark, obstacles=obstacles)
+    except (ValueError, FootstepError) as exc:
+        raise CliError(str(exc)) from None
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
     try:
         summary = run_suite(out, goal=goal, landmark=landmark, obstacles=obstacles,
+                            cmd_vel=cmd_vel, cmd_vel_time=args.cmd_vel_time,
                             realtime=args.realtime,
                             timeout=args.timeout, plots=True,
                             hal_params={"backend": args.backend,
@@ -504,6 +534,10 @@ def add_parser(sub) -> None:
                    metavar=("X", "Y", "Z"), help="world point the head looks at")
     p.add_argument("--obstacles", default=None,
                    help="obstacle file (the `wpg plan` format), sent on /wpg/obstacles")
+    p.add_argument("--cmd-vel", nargs=3, type=float, default=None, metavar=("VX", "VY", "WZ"),
+                   help="walk at this velocity (m/s, m/s, rad/s) on /cmd_vel instead of a goal")
+    p.add_argument("--cmd-vel-time", type=float, default=5.0,
+                   help="s of velocity walking before the zero twist that stops it")
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic")
     p.add_argument("--realtime", action="store_true",
                    help="real time (nao_hal's wall-clock timer) instead of lock-step sim time")
