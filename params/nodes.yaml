@@ -2,9 +2,14 @@
 # Pattern parameters (T, z_c, N_L, timing, IK) come from params/pattern.yaml (pattern_params: ""
 # = that file). nao_hal's parameters are in params/nao_hal.yaml.
 # Start one node alone: wpg node preview_controller [--params FILE] [--ros-args ...]
+# use_sim_time: false on purpose. The pipeline runs on the ticks of /joint_states and stamps
+# every message with its sample time (k T) whatever its clock; the node clock only stamps
+# /diagnostics. With use_sim_time every node also takes a /clock callback per tick (~0.8 ms of
+# CPU each, bench/ros.py: 53 -> 61 lock-step ticks/s without). Set it true (-p use_sim_time:=true)
+# if you want /diagnostics in simulated time.
 footstep_planner:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     model_params: ""
     margin_samples: 20       # a plan starts this many samples after the stage-1 frontier
@@ -18,14 +23,14 @@ footstep_planner:
     separation: 0.1
 preview_controller:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     wait_for_graph: true     # start the pipeline only when every node of the suite is matched
     settle_time: 0.3         # s (wall) after the graph is complete, before the first sample
     extra_lead: 1            # stage 1 runs N_L + 1 + extra_lead samples ahead of stage 2
 pik_stage1:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     model_params: ""
     stage: 1                 # 1: /wpg/stage1/tasks -> /wpg/stage1/*; 2: /wpg/stage2/tasks -> /joint_commands
@@ -36,7 +41,7 @@ pik_stage1:
     accept_gaze: 0.0175      # 1 deg); otherwise: fault, hold the last safe posture
 pik_stage2:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     model_params: ""
     stage: 2
@@ -47,12 +52,12 @@ pik_stage2:
     accept_gaze: 0.0175      # 1 deg); otherwise: fault, hold the last safe posture
 zmp_estimator:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     model_params: ""
 head_tracker:
   ros__parameters:
-    use_sim_time: true
+    use_sim_time: false
     pattern_params: ""
     model_params: ""
     angular_speed: 1.0       # rad/s: how fast the aim point turns to a new landmark, seen from the head
