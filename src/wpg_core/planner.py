@@ -622,41 +622,57 @@ class _FloorGrid:
             cur = np.where(Df[cand] > arrival, cand, cur)
         cur = np.where(Df[cur] > arrival, p[cur], cur)
         self.arrive_ = way[cur].reshape(n)
+        # flat (C-order) copies for the lookups (cells() gives flat indices)
+        self.n = np.asarray(n, dtype=np.intp)
+        self.D_flat = [d.ravel() for d in self.D]
+        self.way_flat = self.way_.ravel()
+        self.arrive_flat = self.arrive_.ravel()
+        self.clear_flat = self.clear.ravel()
 
     def _index(self, xy):
         ij = np.rint((xy - self.lo) / self.res).astype(int)
         return ij[:, 0].clip(0, self.n[0] - 1), ij[:, 1].clip(0, self.n[1] - 1)
 
-    def _inside(self, xy):
-        hi = self.lo + self.res * (self.n - 1)
-        return np.all((xy >= self.lo) & (xy <= hi), axis=1)
+    def cells(self, xy):
+        """(flat cell index, on the grid) of points (K, 2): the nearest cell (clipped to the
+        grid) and whether the point lies within the grid's bounds. Computed once per batch of
+        points and shared by the lookups below (the search's hot path)."""
+        u = (xy - self.lo) / self.res
+        hi = self.n - 1
+        inside = (u[:, 0] >= 0.0) & (u[:, 1] >= 0.0) & (u[:, 0] <= hi[0]) & (u[:, 1] <= hi[1])
+        ij = np.rint(u).astype(np.intp)
+        i = np.minimum(np.maximum(ij[:, 0], 0), hi[0])
+        j = np.minimum(np.maximum(ij[:, 1], 0), hi[1])
+        return i * self.n[1] + j, inside
 
-    def distance(self, k, xy) -> np.ndarray:
+    def distance(self, k, xy, cells=None) -> np.ndarray:
         """Lower bound (m) of the path length from points (K, 2) to goal centre k; 0 off-grid."""
-        i, j = self._index(xy)
-        return np.where(self._inside(xy), self.D[k][i, j], 0.0)
+        c, inside = self.cells(xy) if cells is None else cells
+        return np.where(inside, self.D_flat[k][c], 0.0)
 
-    def way(self, xy) -> np.ndarray:
+    def way(self, xy, cells=None) -> np.ndarray:
         """Direction (rad) of the shortest way to the goal at points (K, 2) (nan off-grid)."""
-        i, j = self._index(xy)
-        return np.where(self._inside(xy), self.way_[i, j], np.nan)
+        c, inside = self.cells(xy) if cells is None else cells
+        return np.where(inside, self.way_flat[c], np.nan)
 
-    def arrive(self, xy) -> np.ndarray:
+    def arrive(self, xy, cells=None) -> np.ndarray:
         """Direction (rad) the shortest way from points (K, 2) arrives in at the goal."""
-        i, j = self._index(xy)
-        return self.arrive_[i, j]
+        c, _ = self.cells(xy) if cells is None else cells
+        return self.arrive_flat[c]
 
-    def clearance(self, xy) -> np.ndarray:
+    def clearance(self, xy, cells=None) -> np.ndarray:
         """Lower bound (m) of the distance from points (K, 2) to every obstacle."""
-        i, j = self._index(xy)
-        return np.where(self._inside(xy), self.clear[i, j] - self.res / math.sqrt(2.0),
-                        self.pad)
+        c, inside = self.cells(xy) if cells is None else cells
+        return np.where(inside, self.clear_flat[c] - self.res / math.sqrt(2.0), self.pad)
 
 
 def _rot(theta, v):
     """v (2,) rotated by angles theta (K,): (K, 2)."""
     c, s = np.cos(theta), np.sin(theta)
-    return np.column_stack([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+    out = np.empty((len(c), 2))
+    out[:, 0] = c * v[0] - s * v[1]
+    out[:, 1] = s * v[0] + c * v[1]
+    return out
 
 
 class _Search:
@@ -697,7 +713,7 @@ class _Search:
         return poses[:, :2] + _rot(poses[:, 2], self.centre[side])
 
     # -- collision
-    def free(self, side, poses, old) -> np.ndarray:
+    def free(self, side, poses, old, cen=None) -> np.ndarray:
         """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
         (every landing sole ≥ margin, the centre's sweep ≥ half width + margin). The grid's
         clearance passes the clearly free ones; the rest get the exact distance."""
@@ -706,7 +722,8 @@ class _Search:
         if self.grid is None:
             return ok
         m = self.cfg.margin
-        cen = self._centres(side, poses)
+        if cen is None:
+            cen = self._centres(side, poses)
         cen_old = self._centres(side, np.asarray(old, float)[None])[0]
         cl = self.grid.clearance(np.vstack([cen, cen_old[None]]))
         half_len = 0.5 * np.hypot(cen[:, 0] - cen_old[0], cen[:, 1] - cen_old[1])
@@ -747,7 +764,7 @@ class _Search:
         return self.cfg.costs["head_yaw"] * excess
 
     # -- heuristic
-    def h_many(self, side, poses, f, c0):
+    def h_many(self, side, poses, f, c0, cs=None):
         """Lower bound of the cost to the goal from the states 'last placed poses (K, 3) of
         ``side``, the other foot at f (3,)', their last steps' costs c0 (K,): the larger of the turn-and-walk bound and the
         grid bound (module docstring)."""
@@ -768,15 +785,17 @@ class _Search:
                 h = np.maximum(h, self.estimate * lat.cost_estimate(d, a, b0, dpsi))
         else:
             k_side = 0 if side == "left" else 1
-            cs = self._centres(side, poses)
+            if cs is None:
+                cs = self._centres(side, poses)
             cf = self._centres(other(side), f[None])
             path = self.grid.distance(k_side, cs) + self.grid.distance(1 - k_side, cf)[0]
+            at_mid = self.grid.cells(mid)
             h = np.maximum(h, 0.5 * path / lat.c_rate)
             if self.estimate > 0.0:
-                way = self.grid.way(mid)
+                way = self.grid.way(mid, at_mid)
                 on = np.isfinite(way) & np.isfinite(path)
                 a_w = np.where(on, np.abs(_wrap(way - yaw)), a)
-                arr = self.grid.arrive(mid)
+                arr = self.grid.arrive(mid, at_mid)
                 bend = np.where(on, np.abs(_wrap(way - arr)), 0.0)
                 b_w = np.where(on, np.abs(_wrap(arr - self.goal_yaw)), b0)
                 est = lat.cost_estimate(np.where(on, 0.5 * path, d), a_w, b_w, dpsi) \
@@ -880,14 +899,16 @@ class _Search:
             poses = np.column_stack([f[0] + cf * acts[:, 0] - sf * acts[:, 1],
                                      f[1] + sf * acts[:, 0] + cf * acts[:, 1],
                                      f[2] + acts[:, 2]])
-            ok = self.free(mover, poses, o)
+            cen = self._centres(mover, poses) if self.grid is not None else None
+            ok = self.free(mover, poses, o, cen)
             if not ok.any():
                 continue
             sel = np.flatnonzero(ok)
             poses = poses[sel]
+            cen = None if cen is None else cen[sel]
             gn_all = g + self.lat.cost[sel] + self.step_cost_head(f[:2], f[2], poses[:, :2],
                                                                   poses[:, 2])
-            hn = self.h_many(mover, poses, f, self.lat.cost[sel])
+            hn = self.h_many(mover, poses, f, self.lat.cost[sel], cen)
             fn = (gn_all + eps * hn).tolist()
             hl, gl = hn.tolist(), gn_all.tolist()
             for j, kn in enumerate(self.keys(mover, poses)):
