@@ -150,7 +150,11 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
     # The fixed point (every task met, the posture error orthogonal to the tasks' null space)
     # does not depend on posture_gain, only the rate does (1 - gain per step: ~500 samples at
     # 0.05): a PIK with gain 0.5 gets close first, then ``ik`` itself settles it.
-    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=0.5),
+    # That first PIK also drops the joint-velocity bound: the settling is offline (the robot is
+    # put in the result before it walks), and with the bound most of its samples left the
+    # one-pass QP for the full cascade (~1 ms each, ~0.25 s per walk); the fixed point, where
+    # nothing moves, does not depend on it either.
+    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=0.5, velocity_dt=0.0),
                          solver=ik.solver_name, posture=q0)
     q = q0
     for stage_ik in (fast, ik):
