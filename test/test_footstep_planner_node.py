@@ -112,3 +112,76 @@ def test_obstacles_topic_reroutes_the_goal_and_refuses_a_goal_inside_one():
         msg = g.status("footstep_planner", DiagnosticStatus.ERROR)[-1].message
         assert "\n" not in msg and "0.3" in msg
         assert len(plans) == n
+
+
+def test_planner_state_cut_goes_stale_once_its_boundary_passes():
+    """prepare() cuts at the first footstep boundary >= frontier + margin (+ lead); the cut
+    stays valid until the frontier passes that boundary, then a later cut keeps more steps."""
+    from wpg_core.footsteps import Footstep
+    from wpg_core.model import NaoModel
+    from wpg_core.planner import PlannerLimits
+    from wpg_ros.footstep_planner import PlannerState
+    from wpg_ros.pipeline import load_pattern
+
+    pattern = load_pattern(None)
+    state = PlannerState(pattern, NaoModel(), PlannerLimits(), margin=20)
+    steps = [Footstep("left" if i % 2 == 0 else "right", 0.05 * (i + 1),
+                      0.1 if i % 2 == 0 else 0.0, 0.0) for i in range(6)]
+    idle = state.prepare(frontier=100)
+    assert idle.boundary is None and idle.start == 120 and idle.kept == []
+    plan, start = state.commit(idle, steps)
+    assert start == 120 and len(plan.steps) == 6
+    cut = state.prepare(frontier=100, lead=40)
+    b1 = state.boundary_of_step(1)
+    assert cut.boundary == b1 and len(cut.kept) == 1   # step 1's boundary is far enough
+    assert cut.first == "right" and cut.stance["left"] == steps[0]
+    assert state.still_valid(cut, b1 - 20)               # frontier + margin == boundary
+    assert not state.still_valid(cut, b1 - 19)           # the search came too late for it
+    later = state.prepare(frontier=b1 - 19)
+    assert later.boundary == state.boundary_of_step(2) and len(later.kept) == 2
+    state.commit(later, [])                              # a new plan: older cuts are stale
+    assert not state.still_valid(later, b1 - 19)
+
+
+def test_a_slow_goal_search_that_misses_its_boundary_is_planned_again_later(monkeypatch):
+    """A goal mid-walk whose search outlasts its boundary: WARN, searched again from a later
+    boundary, and the plan published keeps the steps walked meanwhile."""
+    import threading
+
+    import wpg_core.planner as planner_mod
+
+    real = planner_mod.plan_to_goal
+    calls = []
+    release = threading.Event()
+
+    def slow(*args, **kwargs):
+        calls.append(len(calls))
+        if len(calls) == 2:                  # the mid-walk goal's first search: held back
+            release.wait(20.0)
+        return real(*args, **kwargs)
+    monkeypatch.setattr(planner_mod, "plan_to_goal", slow)
+    with graph() as g:
+        planner = g.add("footstep_planner", planning_lead_samples=0)
+        plans = g.listen(FOOTSTEPS)
+        _start_planner_pipeline(g)
+        g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.6, 0.05, 0.0))
+        g.spin_until(lambda: plans, "the first plan", timeout=60)
+        start = planner.state.start
+        _tick_to(g, planner, start + 100)
+        g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.6, 0.25, 0.0))
+        g.spin_until(lambda: len(calls) >= 2, "the slow search")
+        # ticks go on while it searches: 150 samples, past its boundary (<= T_ss + T_ds +
+        # margin = 90 samples ahead), then the search ends
+        _tick_to(g, planner, planner.tick + 150)
+        release.set()
+        g.spin_until(lambda: len(plans) >= 2, "the replan", timeout=60)
+        warn = g.status("footstep_planner", DiagnosticStatus.WARN)
+        assert any("missed its footstep boundary" in s.message for s in warn)
+        assert len(calls) >= 3                            # searched again
+        first, final = (soles_from_pose_array(m) for m in (plans[0], plans[-1]))
+        assert plans[-1].header.stamp == plans[0].header.stamp
+        kept = 0
+        while kept < min(len(first), len(final)) and np.allclose(first[kept], final[kept]):
+            kept += 1
+        assert kept >= 3                                  # the stance and >= 1 walked step
+        assert np.allclose(final[-2:, :2].mean(axis=0), [0.6, 0.25], atol=1e-6)

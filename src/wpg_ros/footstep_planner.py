@@ -387,6 +387,7 @@ class FootstepPlannerNode(WpgNode):
             self.diagnostics.update("WARN", f"{req.label}: the search missed its footstep "
                                     "boundary, planning again from a later one")
             self._pending = req
+            self._try(req)
             return
         self._commit(req, cut, steps)
 
