@@ -54,6 +54,16 @@ def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
             n_common = min(len(rows), len(first)) - 2     # all but the old closing step
             assert np.allclose(rows[:n_common], first[:n_common], atol=1e-12)
             first = rows
+        # a new twist while walking waits for the next boundary, then the steps follow it
+        n_before = len(plans)
+        g.publish(CMD_VEL, _twist(vx=0.5 * d / planner.step_period))
+        g.spin_for(0.2)
+        assert len(plans) == n_before                   # no replan per twist message
+        _tick_to(g, planner, planner.tick + 75)         # > one step period: a boundary
+        assert len(plans) > n_before
+        rows = soles_from_pose_array(plans[-1])
+        dx = np.diff(rows[2:-1, 0])
+        assert np.isclose(dx[-1], 0.5 * d)              # the newest twist's 2 cm steps
         # stop: the last plan ends with both feet side by side (0.1 m apart, parallel)
         n_before = len(plans)
         g.publish(CMD_VEL, _twist())

@@ -11,7 +11,8 @@ Inputs:
   is the foot whose sole is nearer to it, then they alternate).
 * ``/cmd_vel``: velocity walking (:mod:`wpg_core.velocity`): ``cmd_vel_steps`` steps of the
   twist then the steps that close the stance, replanned at every footstep boundary with the
-  newest twist; a zero twist closes the stance and stops. A goal or explicit footsteps end the
+  newest twist (a twist that changes while walking waits for that boundary: one replan per
+  step at most); a zero twist closes the stance and stops at once. A goal or explicit footsteps end the
   velocity walk (and a twist ends a goal walk), from the next boundary.
 * ``/wpg/obstacles`` (visualization_msgs/MarkerArray, latched) and ``/landmark``: used by the
   next goal.
@@ -269,11 +270,13 @@ class FootstepPlannerNode(WpgNode):
             self.twist = None
             self._submit(self._velocity_request(twist, "cmd_vel stop"))
             return
-        changed = twist != self.twist
+        walking = self.twist is not None and self.state.plan is not None
         self.twist = twist
-        if changed or self.state.plan is None:
+        if not walking:
             self._submit(self._velocity_request(
                 twist, f"cmd_vel ({twist.vx:.3f}, {twist.vy:.3f}, {twist.wz:.3f})"))
+        # else: the replan at the next footstep boundary takes the newest twist (at most one
+        # replan per step however fast a teleop publishes; the cut is >= margin ahead anyway)
 
     def _velocity_request(self, twist, label: str) -> Request:
         from wpg_core.velocity import twist_steps
