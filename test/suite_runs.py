@@ -34,6 +34,15 @@ def bag_inputs(path):
     return footsteps, goal, landmark
 
 
+def assert_commands_safe(commands: dict, nao, sample_time: float = 0.01) -> None:
+    """Every recorded joint command ({sample: 22 angles}) finite, inside the joint limits and
+    below the velocity limits between consecutive samples."""
+    q = np.array([commands[k] for k in sorted(commands)])
+    assert np.all(np.isfinite(q))
+    assert np.all(q >= nao.lower - 1e-9) and np.all(q <= nao.upper + 1e-9)
+    assert np.all(np.abs(np.diff(q, axis=0)) <= nao.velocity_limit * sample_time + 1e-9)
+
+
 def commands_from_plan_start(path) -> np.ndarray:
     """/joint_commands (K, 22) from the executed plan's start sample to its end."""
     from wpg_core.zmp_reference import build_timeline

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from suite_runs import assert_commands_safe
 
 from wpg_core.model import NaoModel
 
@@ -43,12 +44,7 @@ def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     assert summary["gaze_error_max_deg"] < 1.0
     assert summary["zmp_error_stage2"]["max"] < summary["zmp_error_stage1"]["max"] / 5
     data, plan, start, _ = recorded_walk(tmp_path / "run.mcap")
-    nao = NaoModel()
-    cmd = data["/joint_commands"]
-    q = np.array([cmd[k] for k in sorted(cmd)])
-    assert np.all(np.isfinite(q))
-    assert np.all(q >= nao.lower - 1e-9) and np.all(q <= nao.upper + 1e-9)
-    assert np.all(np.abs(np.diff(q, axis=0)) <= nao.velocity_limit * 0.01 + 1e-9)
+    assert_commands_safe(data["/joint_commands"], NaoModel())
     com = data["/wpg/com/corrected"]
     c = np.array([com[k][:2] for k in sorted(com)])
     assert np.linalg.norm(np.diff(c, axis=0), axis=1).max() < 0.005   # continuous CoM

@@ -9,6 +9,7 @@ import sys
 import textwrap
 
 import numpy as np
+from suite_runs import assert_commands_safe
 
 from wpg_core.model import NaoModel
 
@@ -81,10 +82,7 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     # every joint command inside its limits and below its velocity limit
     nao = NaoModel()
     cmd = data["/joint_commands"]
-    q = np.array([cmd[k] for k in sorted(cmd)])
-    assert np.all(np.isfinite(q))
-    assert np.all(q >= nao.lower - 1e-9) and np.all(q <= nao.upper + 1e-9)
-    assert np.all(np.abs(np.diff(q, axis=0)) <= nao.velocity_limit * 0.01 + 1e-9)
+    assert_commands_safe(cmd, nao)
 
     # the gaze: on the first landmark before the change, then it turns to the new one at
     # most angular_speed (head_tracker) plus the walk's own head motion, and ends on it
