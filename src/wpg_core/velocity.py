@@ -67,25 +67,29 @@ def step_motion(twist: Twist, step_period: float, limits) -> np.ndarray:
     return d
 
 
+def _offset(side: str, d, sep: float) -> tuple[float, float]:
+    """The sole of ``side`` in the frame M it lands on: lateral σ (sep/2 + o_y), yaw σ o_θ
+    (module docstring: it opens when it moves towards the motion)."""
+    sigma = 1.0 if side == "left" else -1.0
+    return (sigma * (0.5 * sep + max(sigma * d[1], 0.0)), sigma * max(sigma * d[2], 0.0))
+
+
 def _frame_from_support(support: Footstep, d, sep: float) -> tuple[np.ndarray, float]:
     """M recovered from the support sole as if the twist had placed it (inverse of the
     landing rule), so a replan from any boundary continues the same chain: the swing sole
     lands d_x ahead of the support sole, never at the mean of a staggered stance."""
-    sigma = 1.0 if support.side == "left" else -1.0
-    lat = sigma * (0.5 * sep + max(sigma * d[1], 0.0))
-    yaw = support.theta - sigma * max(sigma * d[2], 0.0)
+    lat, turn = _offset(support.side, d, sep)
+    yaw = support.theta - turn
     c, s = math.cos(yaw), math.sin(yaw)
     return support.position - lat * np.array([-s, c]), yaw
 
 
 def _landing(side: str, mid, yaw: float, d, sep: float) -> tuple[Footstep, np.ndarray, float]:
     """M' = M ⊕ d and the swing sole's landing pose on it (module docstring)."""
-    sigma = 1.0 if side == "left" else -1.0
     c, s = math.cos(yaw), math.sin(yaw)
     mid2 = mid + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
     yaw2 = yaw + d[2]
-    lat = sigma * (0.5 * sep + max(sigma * d[1], 0.0))
-    turn = sigma * max(sigma * d[2], 0.0)
+    lat, turn = _offset(side, d, sep)
     c2, s2 = math.cos(yaw2), math.sin(yaw2)
     foot = Footstep(side, float(mid2[0] - s2 * lat), float(mid2[1] + c2 * lat),
                     float(wrap_angle(yaw2 + turn)))
@@ -127,7 +131,7 @@ def twist_steps(stance: dict[str, Footstep], twist: Twist, step_period: float, l
     d = step_motion(twist, step_period, limits)
     steps: list[Footstep] = []
     stance = dict(stance)
-    if not twist.is_zero and np.any(d != 0.0):
+    if np.any(d != 0.0):                      # a zero twist gives d = 0
         mid, yaw = _frame_from_support(stance[other(side)], d, limits.separation)
         for _ in range(int(n_steps)):
             foot, mid, yaw = _landing(side, mid, yaw, d, limits.separation)
