@@ -57,18 +57,15 @@ class PlannerState:
         self.plan = None
         self.start: int | None = None     # absolute sample of the plan's start
         self.end: int | None = None       # first sample after it
+        self.boundaries: list[int] = []   # sample at the end of each step's single support
         self.plan_id = 0                  # bumped by every commit
-
-    def _timeline(self, plan):
-        from wpg_core.zmp_reference import build_timeline
-
-        return build_timeline(plan, self.pattern.timing, self.pattern.sample_time)
 
     def _idle(self, frontier: int) -> bool:
         if self.plan is not None and self.end is not None and self.end <= frontier:
             soles = self.plan.soles()
             self.stance = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
             self.plan = self.start = self.end = None
+            self.boundaries = []
         return self.plan is None
 
     def prepare(self, frontier: int, lead: int = 0):
@@ -76,14 +73,10 @@ class PlannerState:
         for a slow search), or None if it must wait (the walk's last single support began)."""
         from wpg_core.footsteps import other
 
-        T = self.pattern.sample_time
         if self._idle(frontier):
             return Cut(dict(self.stance), None, [], frontier + self.margin + lead, None,
                        self.plan_id)
-        tl = self._timeline(self.plan)
-        singles = [seg for seg in tl.segments if seg.kind == "single"]
-        for n in range(1, len(singles) + 1):       # keep steps 1..n: p_0 .. p_n
-            boundary = self.start + int(round(singles[n - 1].t1 / T))
+        for n, boundary in enumerate(self.boundaries, start=1):   # keep steps 1..n: p_0 .. p_n
             if boundary >= frontier + self.margin + lead:
                 soles = self.plan.soles()[:n + 1]
                 stance = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
@@ -103,31 +96,24 @@ class PlannerState:
         """The plan of ``cut`` + ``steps`` (validated): ``(plan, start)`` to publish, or
         ``"at_goal"`` when standing and there is nothing to walk."""
         from wpg_core.footsteps import FootstepPlan, validate_plan
+        from wpg_core.zmp_reference import build_timeline
 
         if cut.boundary is None and not steps:
             return "at_goal"
         initial = dict(self.stance) if cut.boundary is None else dict(self.plan.initial)
         plan = FootstepPlan(initial=initial, steps=list(cut.kept) + list(steps))
         validate_plan(plan, self.nao, self.pattern.com_height)
+        tl = build_timeline(plan, self.pattern.timing, self.pattern.sample_time)
         self.plan, self.start = plan, cut.start
-        self.end = cut.start + self._timeline(plan).n_samples
+        self.end = cut.start + tl.n_samples
+        self.boundaries = [cut.start + int(round(seg.t1 / self.pattern.sample_time))
+                           for seg in tl.segments if seg.kind == "single"]
         self.plan_id += 1
         return plan, cut.start
 
-    def request(self, frontier: int, make_steps):
-        """A new plan for ``make_steps(stance, first) -> list[Footstep]`` now (prepare +
-        commit); None if it must wait."""
-        cut = self.prepare(frontier)
-        if cut is None:
-            return None
-        return self.commit(cut, make_steps(cut.stance, cut.first))
-
     def boundary_of_step(self, n: int) -> int | None:
         """Sample at the end of the single support of step n (1-based) of the plan."""
-        if self.plan is None or not 1 <= n <= len(self.plan.steps):
-            return None
-        singles = [seg for seg in self._timeline(self.plan).segments if seg.kind == "single"]
-        return self.start + int(round(singles[n - 1].t1 / self.pattern.sample_time))
+        return self.boundaries[n - 1] if 1 <= n <= len(self.boundaries) else None
 
 
 @dataclass(frozen=True)
