@@ -9,18 +9,11 @@ import math
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import Twist
 
 from test_nodes_faults import _start_planner_pipeline, graph
 from wpg_msgs_py.convert import (joint_state, obstacle_markers, pose_stamped_from_xytheta,
-                                 soles_from_pose_array)
+                                 soles_from_pose_array, twist_msg)
 from wpg_msgs_py.topics import CMD_VEL, FOOTSTEPS, GOAL_POSE, JOINT_STATES, OBSTACLES
-
-
-def _twist(vx=0.0, vy=0.0, wz=0.0):
-    m = Twist()
-    m.linear.x, m.linear.y, m.angular.z = float(vx), float(vy), float(wz)
-    return m
 
 
 def _tick_to(g, planner, k_end, k_start=None):
@@ -37,7 +30,7 @@ def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
         plans = g.listen(FOOTSTEPS)
         _start_planner_pipeline(g)
         d = 0.04                                         # m per step
-        g.publish(CMD_VEL, _twist(vx=d / planner.step_period))
+        g.publish(CMD_VEL, twist_msg(vx=d / planner.step_period))
         g.spin_until(lambda: plans, "a velocity plan")
         first = soles_from_pose_array(plans[0])
         # rows: 2 stance soles, then cmd_vel_steps steps of 4 cm, then the closing step
@@ -56,7 +49,7 @@ def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
             first = rows
         # a new twist while walking waits for the next boundary, then the steps follow it
         n_before = len(plans)
-        g.publish(CMD_VEL, _twist(vx=0.5 * d / planner.step_period))
+        g.publish(CMD_VEL, twist_msg(vx=0.5 * d / planner.step_period))
         g.spin_for(0.2)
         assert len(plans) == n_before                   # no replan per twist message
         _tick_to(g, planner, planner.tick + 75)         # > one step period: a boundary
@@ -66,7 +59,7 @@ def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
         assert np.isclose(dx[-1], 0.5 * d)              # the newest twist's 2 cm steps
         # stop: the last plan ends with both feet side by side (0.1 m apart, parallel)
         n_before = len(plans)
-        g.publish(CMD_VEL, _twist())
+        g.publish(CMD_VEL, twist_msg())
         g.spin_until(lambda: len(plans) > n_before, "the stop plan")
         rows = soles_from_pose_array(plans[-1])
         a, b = rows[-2], rows[-1]
@@ -85,11 +78,11 @@ def test_bad_twist_is_refused_and_nothing_is_planned():
         g.add("footstep_planner")
         plans = g.listen(FOOTSTEPS)
         _start_planner_pipeline(g)
-        g.publish(CMD_VEL, _twist(vx=float("inf")))
+        g.publish(CMD_VEL, twist_msg(vx=float("inf")))
         g.spin_until(lambda: g.status("footstep_planner", DiagnosticStatus.ERROR), "an ERROR")
         msg = g.status("footstep_planner", DiagnosticStatus.ERROR)[-1].message
         assert "/cmd_vel refused" in msg and "inf" in msg and "\n" not in msg
-        bad = _twist(vx=0.1)
+        bad = twist_msg(vx=0.1)
         bad.linear.z = 0.2
         g.publish(CMD_VEL, bad)
         g.spin_until(lambda: any("linear.z" in s.message for s in

@@ -219,12 +219,10 @@ def test_obstacle_markers_round_trip_and_refuse_other_shapes():
 
 
 def test_twist_from_msg_checks_finite_and_planar():
-    from geometry_msgs.msg import Twist
+    from wpg_msgs_py.convert import twist_from_msg, twist_msg
 
-    from wpg_msgs_py.convert import twist_from_msg
-
-    m = Twist()
-    m.linear.x, m.linear.y, m.angular.z = 0.1, -0.02, 0.3
+    m = twist_msg(0.1, -0.02, 0.3)
+    assert (m.linear.x, m.linear.y, m.angular.z) == (0.1, -0.02, 0.3)
     assert twist_from_msg(m).tolist() == [0.1, -0.02, 0.3]
     m.angular.z = float("nan")
     with pytest.raises(ValueError, match=r"\[2\] is nan"):

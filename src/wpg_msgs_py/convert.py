@@ -255,6 +255,15 @@ def joint_positions(msg: JointState, names: Sequence[str] = JOINT_NAMES) -> np.n
 
 # --------------------------------------------------------------------------- velocity
 
+def twist_msg(vx: float = 0.0, vy: float = 0.0, wz: float = 0.0):
+    """geometry_msgs/Twist of a walk: linear.x forward, linear.y left, angular.z yaw rate."""
+    from geometry_msgs.msg import Twist
+
+    msg = Twist()
+    msg.linear.x, msg.linear.y, msg.angular.z = float(vx), float(vy), float(wz)
+    return msg
+
+
 def twist_from_msg(msg) -> np.ndarray:
     """(v_x, v_y, ω_z) of a geometry_msgs/Twist (the mid-stance frame walks on the floor:
     linear.z and angular.x/y must be 0)."""

@@ -188,9 +188,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
     from rclpy.context import Context
 
     from wpg_msgs_py.convert import (obstacle_markers, point_stamped, pose_array_from_soles,
-                                     pose_stamped_from_xytheta)
-    from geometry_msgs.msg import Twist
-
+                                     pose_stamped_from_xytheta, twist_msg)
     from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, OBSTACLES,
                                     TOPICS, CLOCK_TOPIC)
 
@@ -234,8 +232,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
             if footsteps is not None:
                 topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
             elif cmd_vel is not None:
-                topic, msg = CMD_VEL, Twist()
-                msg.linear.x, msg.linear.y, msg.angular.z = map(float, cmd_vel)
+                topic, msg = CMD_VEL, twist_msg(*cmd_vel)
                 stop_at = int(round(cmd_vel_time / pattern.sample_time))
             else:
                 topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
@@ -253,7 +250,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
                 window = mon.plan_window() or window
                 if (stop_at is not None and window is not None and mon.last_command
                         is not None and mon.last_command >= window[0] + stop_at):
-                    mon.publish(CMD_VEL, Twist())          # all zeros: stop in a still stance
+                    mon.publish(CMD_VEL, twist_msg())      # all zeros: stop in a still stance
                     say("wpg demo: sent a zero /cmd_vel; stopping ...")
                     stop_at = None
                 if (on_walking is not None and window is not None and mon.last_command
@@ -507,7 +504,6 @@ def _cmd_demo(args) -> int:
 def _cmd_node(args) -> int:
     from .cli import CliError
     from .launch import NODES
-    from .node_base import run_node
 
     if args.name not in NODES:
         raise CliError(f"node {args.name!r}: choose one of {', '.join(NODES)}")
