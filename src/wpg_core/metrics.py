@@ -87,7 +87,7 @@ def summarize(result, nao: NaoModel) -> dict:
         # per PIK sample solved (a stage also solves its run-up and run-out samples, see
         # wpg_core.pattern.generate), the multibody ZMP of the stage included
         "compute_time_per_sample_ms": {
-            f"stage{i + 1}": 1e3 * s.compute_time / (getattr(s, "solved", 0) or len(s.q))
+            f"stage{i + 1}": 1e3 * s.compute_time / (s.solved or len(s.q))
             for i, s in enumerate(result.stages)},
     }
     return summary

@@ -231,7 +231,9 @@ class OnlinePattern:
 
 def correction_gains(params: PatternParams, gravity: float) -> PreviewGains:
     """Gains of the second preview controller (stage 2, on the ZMP deviation): the first
-    one's with R = ``preview.r_correction``."""
+    one's (eqs. 2.139–2.145) with R = ``preview.r_correction`` and the cart-table height
+    z_c (1 + κ), κ = ``preview.correction_inertia`` (the CoM correction's share of centroidal
+    angular momentum, eq. 2.120; params/pattern.yaml, pinned in test_pattern.py)."""
     p = params.preview
     return preview_gains(params.sample_time,
                          (params.com_height - params.zmp_height) * (1.0 + p.correction_inertia),

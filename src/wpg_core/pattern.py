@@ -69,7 +69,6 @@ class StageResult:
     compute_time: float        # s, PIK + multibody ZMP
     solved: int = 0            # PIK samples solved (the stage's samples plus its run-up and
                                # run-out, see generate); 0 = unknown (then len(q))
-    pik_time: float = 0.0      # s, in the PIK solves alone
 
 
 @dataclass
@@ -202,11 +201,10 @@ class PatternGenerator:
             qs[k], iterations[k], converged[k] = res.q, res.iterations, res.converged
             if progress is not None and (k % step == 0 or k == n - 1):
                 progress(label, k + 1, n)
-        t_pik = time.perf_counter() - t0
         zmp_real = walk_zmp(self.nao, qs, self.params.sample_time, self.params.zmp_height)
         return StageResult(com=com, q=qs, zmp_real=zmp_real, iterations=iterations,
                            converged=converged, compute_time=time.perf_counter() - t0,
-                           solved=n, pik_time=t_pik)
+                           solved=n)
 
     def generate(self, table: FootstepTable, landmark=None, stages: int = 2,
                  progress: Progress | None = None) -> WalkResult:
@@ -295,8 +293,7 @@ def _truncate(stage: StageResult, n: int) -> StageResult:
     """The first n samples of a stage (stage 1 runs past the walk's end, see generate)."""
     return StageResult(com=stage.com[:n], q=stage.q[:n], zmp_real=stage.zmp_real[:n],
                        iterations=stage.iterations[:n], converged=stage.converged[:n],
-                       compute_time=stage.compute_time, solved=stage.solved,
-                       pik_time=stage.pik_time)
+                       compute_time=stage.compute_time, solved=stage.solved)
 
 
 def _drop_first(stage: StageResult, h: int, nao: NaoModel, params) -> StageResult:
@@ -306,5 +303,4 @@ def _drop_first(stage: StageResult, h: int, nao: NaoModel, params) -> StageResul
     zmp = walk_zmp(nao, q, params.sample_time, params.zmp_height)[1:]
     return StageResult(com=stage.com[h:], q=stage.q[h:], zmp_real=zmp,
                        iterations=stage.iterations[h:], converged=stage.converged[h:],
-                       compute_time=stage.compute_time, solved=stage.solved,
-                       pik_time=stage.pik_time)
+                       compute_time=stage.compute_time, solved=stage.solved)

@@ -212,7 +212,8 @@ def rest_error_sum(gains: PreviewGains, zmp) -> np.ndarray:
 
     With a finite horizon Σ_{j≤N_L} G_d(j) ≠ −G_x[0] (the truncated tail), so from σ = 0 a
     robot standing on a constant reference would drift (≈1 µm over the first second). At rest
-    u = 0 needs G_I σ + (G_x[0] + Σ G_d) p = 0. Offline and online runs start "from rest" with
+    u = 0 in the control law u = −G_I σ − G_x x − Σ_j G_d(j) p_ref(k+j) (eq. 2.138) needs
+    G_I σ + (G_x[0] + Σ G_d) p = 0. Offline and online runs start "from rest" with
     this σ, so an online walk that stood still before its plan equals the offline run.
     """
     p = np.asarray(zmp, dtype=float)

@@ -130,7 +130,6 @@ class CascadeQPSolver:
         self._blockdiag = np.zeros((nt, nt))
         for r in ROWS.values():
             self._blockdiag[r, r] = 1.0
-        self._starts = np.array([r.start for r in ROWS.values()])
         self._level_of_group = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0],
                                          [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
         self._row_level = np.concatenate([np.full(r.stop - r.start, b)
