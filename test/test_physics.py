@@ -12,10 +12,13 @@ mujoco = pytest.importorskip("mujoco")
 
 from wpg_core.footsteps import initial_stance  # noqa: E402
 from wpg_core.ik import initial_configuration  # noqa: E402
-from wpg_core.model import JOINT_NAMES  # noqa: E402
+from wpg_core.model import NaoModel  # noqa: E402
 from wpg_core.physics.mjcf import build_mujoco_model  # noqa: E402
 from wpg_core.physics.sim import NaoSim, _nonneg_split, replay  # noqa: E402
 from wpg_ros.hal_backends import make_backend  # noqa: E402
+
+_NAO = NaoModel()
+WEIGHT = _NAO.total_mass * _NAO.gravity          # N: the robot standing still on its FSRs
 
 T = 0.01
 
@@ -109,7 +112,7 @@ def test_watchdog_hold_keeps_the_robot_up(stance_q):
     assert abs(base.translation[2] - z0) < 5e-3
     assert np.degrees(np.arccos(base.rotation[2, 2])) < 2.0
     s = backend.sensors()
-    assert s.fsr.shape == (8,) and s.fsr.sum() == pytest.approx(46.09, rel=2e-3)
+    assert s.fsr.shape == (8,) and s.fsr.sum() == pytest.approx(WEIGHT, rel=2e-3)
     assert s.foot_wrench["left"][0][2] + s.foot_wrench["right"][0][2] == pytest.approx(s.fsr.sum())
     np.testing.assert_allclose(q, stance_q[7:], atol=np.radians(1.0))
 
@@ -160,9 +163,8 @@ def test_nao_hal_publishes_physics_sensors():
         fsr = subs[FSR.name][-1]
         assert list(fsr.name) == ["LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR",
                                   "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"]
-        assert sum(fsr.effort) == pytest.approx(46.09, rel=0.05)
+        assert sum(fsr.effort) == pytest.approx(WEIGHT, rel=0.05)
         left = subs[FOOT_WRENCH["left"].name][-1]
         assert left.header.frame_id == "l_sole" and left.wrench.force.z > 10.0
         assert subs[IMU.name][-1].linear_acceleration.z == pytest.approx(9.81, abs=0.3)
         assert subs[BASE_POSE_MEASURED.name][-1].pose.position.z > 0.3
-        assert len(JOINT_NAMES) == 22

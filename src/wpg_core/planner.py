@@ -54,7 +54,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .footsteps import (Footstep, FootstepError, FootstepPlan, _check_pair, leg_reach,
+from .footsteps import (MAX_TURN, Footstep, FootstepError, FootstepPlan, _check_pair, leg_reach,
                         hip_spacing, other, validate_plan, wrap_angle)
 from .model import PARAMS_DIR
 
@@ -314,10 +314,6 @@ def _poly_distance(shapes: np.ndarray, obs: Obstacle) -> np.ndarray:
 
 # -- lattice -----------------------------------------------------------------------------------
 
-def _wrap(a):
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
 def _foot_xy(side: str, mid, yaw: float, sep: float) -> Footstep:
     lat = 0.5 * sep if side == "left" else -0.5 * sep
     return Footstep(side, float(mid[0] - math.sin(yaw) * lat), float(mid[1] + math.cos(yaw) * lat),
@@ -376,7 +372,7 @@ class _Lattice:
                 for t in ts:
                     foot = Footstep("left", float(x), float(y), float(t))
                     try:
-                        _check_pair("a", foot, support, nao, math.radians(30.0))
+                        _check_pair("a", foot, support, nao, MAX_TURN)
                     except FootstepError:
                         continue
                     psi = 0.5 * t
@@ -769,17 +765,17 @@ class _Search:
         ``side``, the other foot at f (3,)', their last steps' costs c0 (K,): the larger of the turn-and-walk bound and the
         grid bound (module docstring)."""
         lat = self.lat
-        rel = _wrap(poses[:, 2] - f[2])
+        rel = wrap_angle(poses[:, 2] - f[2])
         mid = 0.5 * (poses[:, :2] + f[:2])
         yaw = f[2] + 0.5 * rel
         dx, dy = self.goal_xy[0] - mid[:, 0], self.goal_xy[1] - mid[:, 1]
         d = np.hypot(dx, dy)
         bearing = np.arctan2(dy, dx)
-        a = np.abs(_wrap(bearing - yaw))
-        b = np.maximum(0.0, np.abs(_wrap(bearing - self.goal_yaw)) - self.end_slack)
-        dpsi = np.abs(_wrap(self.goal_yaw - yaw))
+        a = np.abs(wrap_angle(bearing - yaw))
+        b = np.maximum(0.0, np.abs(wrap_angle(bearing - self.goal_yaw)) - self.end_slack)
+        dpsi = np.abs(wrap_angle(self.goal_yaw - yaw))
         h = lat.cost_lower_bound(d, a, b, dpsi)
-        b0 = np.abs(_wrap(bearing - self.goal_yaw))
+        b0 = np.abs(wrap_angle(bearing - self.goal_yaw))
         if self.grid is None:
             if self.estimate > 0.0:
                 h = np.maximum(h, self.estimate * lat.cost_estimate(d, a, b0, dpsi))
@@ -794,10 +790,10 @@ class _Search:
             if self.estimate > 0.0:
                 way = self.grid.way(mid, at_mid)
                 on = np.isfinite(way) & np.isfinite(path)
-                a_w = np.where(on, np.abs(_wrap(way - yaw)), a)
+                a_w = np.where(on, np.abs(wrap_angle(way - yaw)), a)
                 arr = self.grid.arrive(mid, at_mid)
-                bend = np.where(on, np.abs(_wrap(way - arr)), 0.0)
-                b_w = np.where(on, np.abs(_wrap(arr - self.goal_yaw)), b0)
+                bend = np.where(on, np.abs(wrap_angle(way - arr)), 0.0)
+                b_w = np.where(on, np.abs(wrap_angle(arr - self.goal_yaw)), b0)
                 est = lat.cost_estimate(np.where(on, 0.5 * path, d), a_w, b_w, dpsi) \
                     + bend / lat.w_turn
                 h = np.maximum(h, self.estimate * est)
@@ -808,7 +804,7 @@ class _Search:
         r = self.cfg.resolution
         kx = np.rint(poses[:, 0] / r[0]).astype(np.int64) + (1 << 20)
         ky = np.rint(poses[:, 1] / r[1]).astype(np.int64) + (1 << 20)
-        kt = np.rint(_wrap(poses[:, 2]) / r[2]).astype(np.int64) + (1 << 8)
+        kt = np.rint(wrap_angle(poses[:, 2]) / r[2]).astype(np.int64) + (1 << 8)
         return ((((kx << 21) | ky) << 9 | kt) << 1 | (side == "left")).tolist()
 
     # -- finishing
@@ -840,7 +836,7 @@ class _Search:
         if rel is None:
             return None
         try:
-            _check_pair("close", Go, F, self.nao, math.radians(30.0))
+            _check_pair("close", Go, F, self.nao, MAX_TURN)
         except FootstepError:
             return None
         go = np.array([Go.x, Go.y, Go.theta])

@@ -18,16 +18,13 @@ import math
 
 import numpy as np
 
+from wpg_core.footsteps import wrap_angle
 from wpg_msgs_py.convert import point_stamped
 from wpg_msgs_py.topics import GAZE_TARGET, LANDMARK, STAGE1_TASKS
 
 from .node_base import WpgNode, run_node
 from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, load_pattern, period_ns,
                        stamp_of, tasks_from_msg)
-
-
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 class GazeSmoother:
@@ -47,7 +44,7 @@ class GazeSmoother:
         """The landmark, or the nearest point the head can face (and set ``warning``)."""
         d = self.landmark - head
         dist = float(np.linalg.norm(d))
-        yaw = _wrap(math.atan2(d[1], d[0]) - heading)
+        yaw = float(wrap_angle(math.atan2(d[1], d[0]) - heading))
         pitch = -math.atan2(d[2], math.hypot(d[0], d[1]))      # ZYX: looking up is < 0
         cy = min(max(yaw, self.yaw_range[0]), self.yaw_range[1])
         cp = min(max(pitch, self.pitch_range[0]), self.pitch_range[1])
@@ -144,7 +141,7 @@ class HeadTrackerNode(WpgNode):
                                     f"{self._next}")
         self._next = j + 1
         yl, yr = feet["left"][3], feet["right"][3]
-        heading = yr + 0.5 * _wrap(yl - yr)
+        heading = yr + 0.5 * float(wrap_angle(yl - yr))
         before = self.gaze.warning
         aim = self.gaze.next(com, heading)
         if self.gaze.warning != before:

@@ -23,7 +23,8 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Vector3
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, time_from_ns, time_to_ns
+from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, time_from_ns, time_to_ns,
+                                 yaw_quaternion)
 from wpg_msgs_py.topics import FRAME_WORLD
 
 from .node_base import PARAMS_DIR
@@ -63,11 +64,6 @@ def stamp_of(j: int, t_ns: int):
 
 # --------------------------------------------------------------------------- task stacks
 
-def _yaw_q(yaw: float) -> Quaternion:
-    h = 0.5 * float(yaw)
-    return Quaternion(x=0.0, y=0.0, z=math.sin(h), w=math.cos(h))
-
-
 def tasks_msg(j: int, t_ns: int, com, support: str, feet: dict) -> MultiDOFJointTrajectory:
     """The task stack of sample j: CoM (3,), support side, feet side -> [x, y, z, yaw]."""
     msg = MultiDOFJointTrajectory()
@@ -81,7 +77,7 @@ def tasks_msg(j: int, t_ns: int, com, support: str, feet: dict) -> MultiDOFJoint
                     rotation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))]
     for side in (support, floating):
         x, y, z, yaw = (float(v) for v in feet[side])
-        tr.append(Transform(translation=Vector3(x=x, y=y, z=z), rotation=_yaw_q(yaw)))
+        tr.append(Transform(translation=Vector3(x=x, y=y, z=z), rotation=yaw_quaternion(yaw)))
     point.transforms = tr
     msg.points = [point]
     return msg

@@ -44,11 +44,6 @@ SIDES = ("left", "right")
 SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
 
 
-def wrap(angle):
-    """Angle(s) wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
-
-
 def yaw_pitch(R: np.ndarray) -> tuple[float, float]:
     """ZYX yaw psi and pitch theta of a rotation matrix, R = Rz(psi) Ry(theta) Rx(phi)."""
     return (float(np.arctan2(R[1, 0], R[0, 0])),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from wpg_core.footsteps import wrap_angle
 from wpg_core.metrics import error_stats
 
 SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
@@ -26,10 +27,6 @@ SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
 
 def _yaw(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
-
-
-def _wrap(a: float) -> float:
-    return float((a + np.pi) % (2 * np.pi) - np.pi)
 
 
 def mid_stance(nao, q: np.ndarray) -> np.ndarray:
@@ -50,9 +47,9 @@ def pose_error(nao, q_sim: np.ndarray, q_plan: np.ndarray) -> dict:
     Rb = pin.Quaternion(q_plan[6], *q_plan[3:6]).toRotationMatrix()
     return {
         "mid_stance_position": float(np.linalg.norm(a[:2] - b[:2])),
-        "mid_stance_yaw_deg": float(np.degrees(abs(_wrap(a[2] - b[2])))),
+        "mid_stance_yaw_deg": float(np.degrees(abs(wrap_angle(a[2] - b[2])))),
         "base_position": float(np.linalg.norm(q_sim[:3] - q_plan[:3])),
-        "base_yaw_deg": float(np.degrees(abs(_wrap(_yaw(Ra) - _yaw(Rb))))),
+        "base_yaw_deg": float(np.degrees(abs(wrap_angle(_yaw(Ra) - _yaw(Rb))))),
         "base_rotation_deg": float(np.degrees(np.linalg.norm(pin.log3(Ra.T @ Rb)))),
     }
 
