@@ -19,7 +19,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state, point_stamped,
+from wpg_msgs_py.convert import (joint_positions, joint_state, point_stamped,
                                  pose_array_from_soles, pose_stamped_from_xytheta)
 from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEP_GOALS, FOOTSTEPS, GAZE_TARGET, GOAL_POSE,
                                 JOINT_COMMANDS, JOINT_STATES, LANDMARK, STAGE1_TASKS,

@@ -5,7 +5,6 @@ import signal
 import sys
 import time
 
-import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context

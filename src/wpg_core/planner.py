@@ -588,7 +588,7 @@ class _FloorGrid:
             w.append(np.full(int(keep.sum()), res * math.hypot(dx, dy)))
         graph = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(len(cells), len(cells))).tocsr()
-        src = [int(idx[self._index(c[None])][0]) for c in goal_centres]
+        src = [int(self.cells(c[None])[0][0]) for c in goal_centres]
         D, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
         D[:, ~free] = np.inf
         for k, s in enumerate(src):
@@ -619,15 +619,10 @@ class _FloorGrid:
         cur = np.where(Df[cur] > arrival, p[cur], cur)
         self.arrive_ = way[cur].reshape(n)
         # flat (C-order) copies for the lookups (cells() gives flat indices)
-        self.n = np.asarray(n, dtype=np.intp)
         self.D_flat = [d.ravel() for d in self.D]
         self.way_flat = self.way_.ravel()
         self.arrive_flat = self.arrive_.ravel()
         self.clear_flat = self.clear.ravel()
-
-    def _index(self, xy):
-        ij = np.rint((xy - self.lo) / self.res).astype(int)
-        return ij[:, 0].clip(0, self.n[0] - 1), ij[:, 1].clip(0, self.n[1] - 1)
 
     def cells(self, xy):
         """(flat cell index, on the grid) of points (K, 2): the nearest cell (clipped to the
@@ -732,17 +727,18 @@ class _Search:
         near = np.flatnonzero(np.hypot(self.ob_c[:, 0] - cen_old[0], self.ob_c[:, 1] - cen_old[1])
                               < self.ob_r + reach)
         if len(near):
-            ok[todo] = self.exact_free(side, poses[todo], cen_old, near.tolist())
+            ok[todo] = self.exact_free(side, poses[todo], cen_old, near.tolist(), cen[todo])
         return ok
 
-    def exact_free(self, side, poses, cen_old, which) -> np.ndarray:
-        """The exact test of :meth:`free` against obstacles ``which`` (indices)."""
+    def exact_free(self, side, poses, cen_old, which, cen=None) -> np.ndarray:
+        """The exact test of :meth:`free` against obstacles ``which`` (indices); ``cen``: the
+        poses' sole centres if already known."""
         m = self.cfg.margin
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)       # (k, 2, 2)
         poly = np.einsum("kij,mj->kmi", R, self.corners[side]) + poses[:, None, :2]
         seg = np.stack([np.broadcast_to(cen_old, (len(poses), 2)),
-                        self._centres(side, poses)], axis=1)
+                        self._centres(side, poses) if cen is None else cen], axis=1)
         ok = np.ones(len(poses), dtype=bool)
         for n in which:
             o = self.obstacles[n]

@@ -28,7 +28,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.utilities import remove_ros_args
 
-from wpg_msgs_py.convert import JOINT_NAMES, joint_state, time_to_ns
+from wpg_msgs_py.convert import JOINT_NAMES, joint_state
 from wpg_msgs_py.topics import (BASE_POSE, DIAGNOSTICS, GAZE_TARGET, JOINT_COMMANDS,
                                 STAGE1_BASE, STAGE1_JOINTS, STAGE1_TASKS, STAGE2_TASKS)
 
@@ -73,7 +73,6 @@ class PikSolverNode(WpgNode):
         self.counts = {"samples": 0, "not_converged": 0, "iterations": 0}
         self._tasks: dict[int, tuple] = {}
         self._gaze: dict[int, np.ndarray] = {}
-        self._last = -1
         self.timer_tick = TickTimer()
         if stage == 1:
             self.pub_q = self.publisher(STAGE1_JOINTS)
@@ -153,7 +152,6 @@ class PikSolverNode(WpgNode):
             self.stream.q = self.safe_q.copy()
         else:
             self.safe_q = q
-        self._last = j
         self.pub_q.publish(joint_state(q[7:], stamp_of(j, self.t_ns)))
         self.pub_base.publish(base_pose_msg(q, j, self.t_ns))
         if j % 100 == 0 and self.fault is None:

@@ -17,7 +17,6 @@ orientation is pinocchio's base quaternion (x, y, z, w) copied as is, so q round
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Vector3
@@ -135,10 +134,6 @@ def base_from_msg(msg: PoseStamped) -> np.ndarray:
 def configuration(joints_msg, base_msg) -> np.ndarray:
     """Full pinocchio q (29,) from a JointState and a base PoseStamped."""
     return np.concatenate([base_from_msg(base_msg), joint_positions(joints_msg, JOINT_NAMES)])
-
-
-def params_path(value: str | None, default: Path = NODES_PARAMS) -> Path:
-    return Path(value) if value else default
 
 
 def deep_publisher(node, topic):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pinocchio as pin
 
 from wpg_core.model import NaoModel

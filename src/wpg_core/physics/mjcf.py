@@ -38,7 +38,6 @@ from .config import PhysicsParams, load_physics_params
 
 FSR_LABELS = ("FL", "FR", "RL", "RR")
 SIDE_PREFIX = {"left": "L", "right": "R"}
-SOLE_BODY = {"right": "r_ankle", "left": "l_ankle"}
 SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
 SOLE_GEOM = {"right": "r_sole_box", "left": "l_sole_box"}
 #: LoLA's order of the 8 FSRs: left foot FL FR RL RR, then the right foot.

@@ -136,7 +136,6 @@ class NaoSim:
                                      for j in JOINT_NAMES])
         self._last_setpoint = np.zeros(len(JOINT_NAMES))
         self._last_targets = None
-        self.control_period = 0.01
 
     # -- configuration ----------------------------------------------------------------------
     def qpos_from_pin(self, q_pin) -> np.ndarray:
