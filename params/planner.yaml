@@ -32,4 +32,6 @@ estimate_weight: 1.0   # the sustained-gait estimate's weight (0: the admissible
 heuristic_slack: 1.05  # the bound's per-step motion rates x this (start stance, closing steps)
 max_expansions: 30000
 resolution: [0.02, 0.02, 0.1]   # lattice cell (m, m, rad) of the closed set
-grid: {resolution: 0.04, pad: 0.8}   # m: floor grid of the obstacle distance and clearance
+grid: {resolution: 0.04, pad: 0.8, sole_disks: 2}   # m: floor grid of the obstacle distance
+                       # and clearance; a sole is covered by sole_disks disks along its length
+                       # (2: radius 6 cm instead of the 9 cm circumcircle) for its clearance test

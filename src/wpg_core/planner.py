@@ -105,6 +105,7 @@ class PlannerConfig:
     resolution: tuple = (0.01, 0.01, 0.05)
     grid_resolution: float = 0.04
     grid_pad: float = 0.8
+    sole_disks: int = 2
 
     def clipped(self, limits: PlannerLimits) -> "PlannerConfig":
         x0, x1, nx = self.step_x
@@ -157,8 +158,10 @@ def _load_planner_config(path: Path, mtime_ns: int, size: int) -> PlannerConfig:
         if "grid" in raw:
             kw["grid_resolution"] = float(raw["grid"]["resolution"])
             kw["grid_pad"] = float(raw["grid"]["pad"])
-            if not (kw["grid_resolution"] > 0 and kw["grid_pad"] >= 0):
-                raise ValueError(f"grid = {raw['grid']} needs resolution > 0 and pad >= 0")
+            kw["sole_disks"] = int(raw["grid"].get("sole_disks", d.sole_disks))
+            if not (kw["grid_resolution"] > 0 and kw["grid_pad"] >= 0 and kw["sole_disks"] >= 1):
+                raise ValueError(f"grid = {raw['grid']} needs resolution > 0, pad >= 0 and "
+                                 f"sole_disks >= 1")
         if raw.get("head_yaw_range") is not None:
             kw["head_yaw_range"] = float(raw["head_yaw_range"])
         if "max_expansions" in raw:
@@ -285,13 +288,18 @@ def _poly_distance(shapes: np.ndarray, obs: Obstacle) -> np.ndarray:
     K, m, _ = shapes.shape
     v = obs.vertices
     if m == 1:   # points (the floor grid's cells): |p - c| - r, or the distance to the outline
-        p = shapes[:, 0]
+        px, py = shapes[:, 0, 0], shapes[:, 0, 1]
         if obs.kind == "circle":
-            return np.hypot(p[:, 0] - v[0, 0], p[:, 1] - v[0, 1]) - obs.radius
-        w = np.roll(v, -1, axis=0)
-        d = _point_seg(p[:, None, :], v[None], w[None]).min(axis=1)
-        inside = np.all(_cross((w - v)[None], p[:, None, :] - v[None]) >= 0.0, axis=1)
-        return np.where(inside, 0.0, d)
+            return np.hypot(px - v[0, 0], py - v[0, 1]) - obs.radius
+        d2 = np.full(K, np.inf)
+        inside = np.ones(K, dtype=bool)
+        for (ax, ay), (bx, by) in zip(v.tolist(), np.roll(v, -1, axis=0).tolist()):
+            ex, ey = bx - ax, by - ay     # one edge at a time over flat coordinates (fast)
+            ux, uy = px - ax, py - ay
+            t = np.clip((ux * ex + uy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+            np.minimum(d2, (ux - t * ex) ** 2 + (uy - t * ey) ** 2, out=d2)
+            inside &= ex * uy - ey * ux >= 0.0
+        return np.where(inside, 0.0, np.sqrt(d2))
     a = shapes
     b = np.roll(shapes, -1, axis=1) if m > 2 else shapes[:, ::-1]
     if obs.kind == "circle":
@@ -385,6 +393,8 @@ class _Lattice:
         self.cfg = cfg
         self.acts = np.array(acts)                         # (A, 3) for a left swing
         self.side_acts = {"left": self.acts, "right": self.acts * np.array([1.0, -1.0, -1.0])}
+        # the mid-stance yaw's change a step: half the step's turn
+        self.half_turn = {s: 0.5 * a[:, 2] for s, a in self.side_acts.items()}
         self.cost = self.cost_of(self.acts)
         self.box = (self.acts.min(axis=0), self.acts.max(axis=0))
         # a closing step lands within the box: how far (m, rad) from the support foot at most
@@ -588,7 +598,9 @@ class _FloorGrid:
             w.append(np.full(int(keep.sum()), res * math.hypot(dx, dy)))
         graph = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(len(cells), len(cells))).tocsr()
-        src = [int(self.cells(c[None])[0][0]) for c in goal_centres]
+        # the goal centres' cells (within the grid: it holds them with pad to spare)
+        src = [int(i) * n[1] + int(j) for i, j in
+               np.rint((np.asarray(goal_centres) - self.lo) / res).astype(int)]
         D, pred = dijkstra(graph, directed=False, indices=src, return_predecessors=True)
         D[:, ~free] = np.inf
         for k, s in enumerate(src):
@@ -618,43 +630,26 @@ class _FloorGrid:
             cur = np.where(Df[cand] > arrival, cand, cur)
         cur = np.where(Df[cur] > arrival, p[cur], cur)
         self.arrive_ = way[cur].reshape(n)
-        # flat (C-order) copies for the lookups (cells() gives flat indices)
-        self.D_flat = [d.ravel() for d in self.D]
-        self.way_flat = self.way_.ravel()
-        self.arrive_flat = self.arrive_.ravel()
-        self.clear_flat = self.clear.ravel()
+        # one lookup table, a row per cell: [D to goal centre 0, to 1, clearance lower bound,
+        # way, arrival], framed by a border of off-grid rows [0, 0, pad, nan, nan]
+        table = np.empty((n[0] + 2, n[1] + 2, 5))
+        table[...] = (0.0, 0.0, pad, np.nan, np.nan)
+        table[1:-1, 1:-1] = np.stack([self.D[0], self.D[1], self.clear - res / math.sqrt(2.0),
+                                      self.way_, self.arrive_], axis=-1)
+        self.table = table.reshape(-1, 5)
+        self.stride = n[1] + 2
+        self.inv_res = 1.0 / res
 
-    def cells(self, xy):
-        """(flat cell index, on the grid) of points (K, 2): the nearest cell (clipped to the
-        grid) and whether the point lies within the grid's bounds. Computed once per batch of
-        points and shared by the lookups below (the search's hot path)."""
-        u = (xy - self.lo) / self.res
-        hi = self.n - 1
-        inside = (u[:, 0] >= 0.0) & (u[:, 1] >= 0.0) & (u[:, 0] <= hi[0]) & (u[:, 1] <= hi[1])
-        ij = np.rint(u).astype(np.intp)
-        i = np.minimum(np.maximum(ij[:, 0], 0), hi[0])
-        j = np.minimum(np.maximum(ij[:, 1], 0), hi[1])
-        return i * self.n[1] + j, inside
-
-    def distance(self, k, xy, cells=None) -> np.ndarray:
-        """Lower bound (m) of the path length from points (K, 2) to goal centre k; 0 off-grid."""
-        c, inside = self.cells(xy) if cells is None else cells
-        return np.where(inside, self.D_flat[k][c], 0.0)
-
-    def way(self, xy, cells=None) -> np.ndarray:
-        """Direction (rad) of the shortest way to the goal at points (K, 2) (nan off-grid)."""
-        c, inside = self.cells(xy) if cells is None else cells
-        return np.where(inside, self.way_flat[c], np.nan)
-
-    def arrive(self, xy, cells=None) -> np.ndarray:
-        """Direction (rad) the shortest way from points (K, 2) arrives in at the goal."""
-        c, _ = self.cells(xy) if cells is None else cells
-        return self.arrive_flat[c]
-
-    def clearance(self, xy, cells=None) -> np.ndarray:
-        """Lower bound (m) of the distance from points (K, 2) to every obstacle."""
-        c, inside = self.cells(xy) if cells is None else cells
-        return np.where(inside, self.clear_flat[c] - self.res / math.sqrt(2.0), self.pad)
+    def lookup(self, xy) -> np.ndarray:
+        """Rows [D_0, D_1, clearance, way, arrival] (K, 5) at points (K, 2), from the nearest cell
+        (a point is within res/√2 of it: D's and the clearance's error terms cover that): D_k a
+        lower bound (m) of the path length to goal centre k, the clearance one of the distance to
+        every obstacle, way the direction (rad) of the shortest way to the goal there, arrival
+        the one it arrives in. Beyond half a cell off the grid: 0, 0, pad, nan, nan (every
+        obstacle is more than pad away)."""
+        ij = np.rint((xy - self.lo) * self.inv_res).astype(np.intp)
+        np.clip(ij, -1, self.n, out=ij)
+        return self.table[ij[:, 0] * self.stride + ij[:, 1] + (self.stride + 1)]
 
 
 def _rot(theta, v):
@@ -685,12 +680,19 @@ class _Search:
         self.half_width = 0.5 * (nao.sole.inner + nao.sole.outer)
         self.sole_radius = 0.5 * math.hypot(nao.sole.front + nao.sole.back,
                                             nao.sole.inner + nao.sole.outer)
+        # the sole covered by `sole_disks` disks along its length (the grid's clearance test)
+        n = cfg.sole_disks
+        length = nao.sole.front + nao.sole.back
+        self.disk_radius = math.hypot(0.5 * length / n, self.half_width)
+        self.disks = {s: np.array([[-nao.sole.back + (i + 0.5) * length / n, self.centre[s][1]]
+                                   for i in range(n)]) for s in ("left", "right")}
         self.stance = stance
         self.estimate = cfg.estimate_weight
         # the last step's own turn, where the pointwise relaxation is a step late (docstring)
         self.end_slack = float(np.max(np.abs(self.lat.acts[:, 2])))
         self.goal_centre = {s: self._centres(s, np.array([[g.x, g.y, g.theta]]))[0]
                             for s, g in self.goal_feet.items()}
+        self._action_tables()
         self.grid = None
         if self.obstacles:
             pts = [stance[s].position for s in stance] + [self.goal_centre[s] for s in stance]
@@ -703,11 +705,34 @@ class _Search:
     def _centres(self, side, poses):
         return poses[:, :2] + _rot(poses[:, 2], self.centre[side])
 
+    def _disk_centres(self, side, poses):
+        """The sole disks' centres (n, K, 2) of poses (K, 3) of ``side``."""
+        return np.stack([poses[:, :2] + _rot(poses[:, 2], c) for c in self.disks[side]])
+
+    def _action_tables(self):
+        """Per swing side, the points an expansion needs in the support sole's frame, stacked so
+        that one product with the support's rotation places them all: the swing soles' centres
+        (K), the mid-stance points (K), the support sole's centre, a spare row (the old swing
+        centre goes there), the swing soles' disk centres (n·K) and the landing sole origins (K)."""
+        self.tab = {}
+        for mover in ("left", "right"):
+            acts = self.lat.side_acts[mover]
+            cen = acts[:, :2] + _rot(acts[:, 2], self.centre[mover])
+            disks = self._disk_centres(mover, acts).reshape(-1, 2)
+            self.tab[mover] = np.vstack([cen, 0.5 * acts[:, :2], self.centre[other(mover)][None],
+                                         np.zeros((1, 2)), disks, acts[:, :2]])
+
     # -- collision
-    def free(self, side, poses, old, cen=None) -> np.ndarray:
+    def free(self, side, poses, old, cen=None, cl=None, cl_old=None, cl_disks=None) -> np.ndarray:
         """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
         (every landing sole ≥ margin, the centre's sweep ≥ half width + margin). The grid's
-        clearance passes the clearly free ones; the rest get the exact distance."""
+        clearance passes the clearly free ones; the rest get the exact distance. ``cen``: the
+        poses' sole centres; ``cl``, ``cl_old``, ``cl_disks``: the grid's clearance at them, at
+        the old centre and the least over each sole's disks, if known.
+
+        The grid test: clearance c is 1-Lipschitz, so along a sweep of length L between centres
+        of clearance c0, c1 it is ≥ max(c0 − t, c1 − (L − t)) ≥ (c0 + c1 − L) / 2; a sole lies
+        within ``disk_radius`` of one of its disk centres."""
         K = len(poses)
         ok = np.ones(K, dtype=bool)
         if self.grid is None:
@@ -716,10 +741,15 @@ class _Search:
         if cen is None:
             cen = self._centres(side, poses)
         cen_old = self._centres(side, np.asarray(old, float)[None])[0]
-        cl = self.grid.clearance(np.vstack([cen, cen_old[None]]))
+        if cl is None:
+            n = len(self.disks[side])
+            look = self.grid.lookup(np.vstack([cen, cen_old[None],
+                                               self._disk_centres(side, poses).reshape(-1, 2)]))
+            cl, cl_old = look[:K, 2], look[K, 2]
+            cl_disks = look[K + 1:, 2].reshape(n, K).min(axis=0)
         half_len = 0.5 * np.hypot(cen[:, 0] - cen_old[0], cen[:, 1] - cen_old[1])
-        sure = ((cl[:K] >= m + self.sole_radius)
-                & (np.minimum(cl[:K], cl[K]) - half_len >= self.half_width + m))
+        sure = ((cl_disks >= m + self.disk_radius)
+                & (0.5 * (cl + cl_old) - half_len >= self.half_width + m))
         todo = np.flatnonzero(~sure)
         if len(todo) == 0:
             return ok
@@ -746,48 +776,56 @@ class _Search:
             ok &= _poly_distance(seg, o) >= self.half_width + m
         return ok
 
-    def step_cost_head(self, f_xy, f_t, n_xy, n_t):
+    def head_cost(self, mid, yaw):
+        """Cost of the head yaw beyond the allowed range at mid-stance points (K, 2), yaws (K,)."""
         if self.landmark is None:
-            return 0.0 * n_t
-        mid = 0.5 * (f_xy + n_xy)
-        yaw = f_t + 0.5 * wrap_angle(n_t - f_t)
+            return 0.0
         excess = np.maximum(0.0, np.abs(head_yaw_needed(mid, yaw, self.landmark))
                             - self.head_allow)
         return self.cfg.costs["head_yaw"] * excess
 
+    def step_cost_head(self, f_xy, f_t, n_xy, n_t):
+        return self.head_cost(0.5 * (f_xy + n_xy), f_t + 0.5 * wrap_angle(n_t - f_t))
+
     # -- heuristic
     def h_many(self, side, poses, f, c0, cs=None):
         """Lower bound of the cost to the goal from the states 'last placed poses (K, 3) of
-        ``side``, the other foot at f (3,)', their last steps' costs c0 (K,): the larger of the turn-and-walk bound and the
-        grid bound (module docstring)."""
-        lat = self.lat
-        rel = wrap_angle(poses[:, 2] - f[2])
+        ``side``, the other foot at f (3,)', their last steps' costs c0 (K,): see :meth:`h`."""
         mid = 0.5 * (poses[:, :2] + f[:2])
-        yaw = f[2] + 0.5 * rel
+        yaw = f[2] + 0.5 * wrap_angle(poses[:, 2] - f[2])
+        if self.grid is None:
+            return self.h(mid, yaw, c0)
+        if cs is None:
+            cs = self._centres(side, poses)
+        cf = self._centres(other(side), f[None])
+        k = 0 if side == "left" else 1
+        look = self.grid.lookup(np.vstack([cs, mid, cf]))
+        K = len(poses)
+        return self.h(mid, yaw, c0, look[:K, k] + look[2 * K, 1 - k], look[K:2 * K])
+
+    def h(self, mid, yaw, c0, path=None, look_mid=None):
+        """The larger of the turn-and-walk bound and the grid bound (module docstring) from
+        mid-stance points (K, 2) and yaws (K,) whose last steps cost c0 (K,); with obstacles
+        ``path``, the grid distances of both sole centres, and ``look_mid``, the grid rows at
+        the mid-stance points."""
+        lat = self.lat
         dx, dy = self.goal_xy[0] - mid[:, 0], self.goal_xy[1] - mid[:, 1]
         d = np.hypot(dx, dy)
         bearing = np.arctan2(dy, dx)
         a = np.abs(wrap_angle(bearing - yaw))
-        b = np.maximum(0.0, np.abs(wrap_angle(bearing - self.goal_yaw)) - self.end_slack)
+        b0 = np.abs(wrap_angle(bearing - self.goal_yaw))
+        b = np.maximum(0.0, b0 - self.end_slack)
         dpsi = np.abs(wrap_angle(self.goal_yaw - yaw))
         h = lat.cost_lower_bound(d, a, b, dpsi)
-        b0 = np.abs(wrap_angle(bearing - self.goal_yaw))
-        if self.grid is None:
+        if path is None:
             if self.estimate > 0.0:
                 h = np.maximum(h, self.estimate * lat.cost_estimate(d, a, b0, dpsi))
         else:
-            k_side = 0 if side == "left" else 1
-            if cs is None:
-                cs = self._centres(side, poses)
-            cf = self._centres(other(side), f[None])
-            path = self.grid.distance(k_side, cs) + self.grid.distance(1 - k_side, cf)[0]
-            at_mid = self.grid.cells(mid)
             h = np.maximum(h, 0.5 * path / lat.c_rate)
             if self.estimate > 0.0:
-                way = self.grid.way(mid, at_mid)
+                way, arr = look_mid[:, 3], look_mid[:, 4]
                 on = np.isfinite(way) & np.isfinite(path)
                 a_w = np.where(on, np.abs(wrap_angle(way - yaw)), a)
-                arr = self.grid.arrive(mid, at_mid)
                 bend = np.where(on, np.abs(wrap_angle(way - arr)), 0.0)
                 b_w = np.where(on, np.abs(wrap_angle(arr - self.goal_yaw)), b0)
                 est = lat.cost_estimate(np.where(on, 0.5 * path, d), a_w, b_w, dpsi) \
@@ -802,6 +840,35 @@ class _Search:
         ky = np.rint(poses[:, 1] / r[1]).astype(np.int64) + (1 << 20)
         kt = np.rint(wrap_angle(poses[:, 2]) / r[2]).astype(np.int64) + (1 << 8)
         return ((((kx << 21) | ky) << 9 | kt) << 1 | (side == "left")).tolist()
+
+    def expand(self, side_f, f, o, g):
+        """The successors of (last placed f of side_f, other foot o) reached at cost g: their
+        poses (K, 3) for every action, costs g + step (K,), heuristics (K,), closed-set keys and
+        which of them are free of obstacles (K,) — one pass of a few numpy calls over the
+        action table."""
+        mover = other(side_f)
+        K = len(self.lat.acts)
+        cf, sf = math.cos(f[2]), math.sin(f[2])
+        Q = self.tab[mover] @ np.array([[cf, sf], [-sf, cf]]) + f[:2]
+        cen, mid = Q[:K], Q[K:2 * K]
+        poses = np.column_stack([Q[-K:], f[2] + self.lat.side_acts[mover][:, 2]])
+        yaw = f[2] + self.lat.half_turn[mover]
+        c0 = self.lat.cost
+        gn = g + c0 + self.head_cost(mid, yaw)
+        if self.grid is None:
+            ok = np.ones(K, dtype=bool)
+            hn = self.h(mid, yaw, c0)
+        else:
+            co, so = math.cos(o[2]), math.sin(o[2])
+            c = self.centre[mover]
+            Q[2 * K + 1] = (o[0] + co * c[0] - so * c[1], o[1] + so * c[0] + co * c[1])
+            n = len(self.disks[mover])
+            look = self.grid.lookup(Q[:(2 + n) * K + 2])
+            cl_disks = look[2 * K + 2:, 2].reshape(n, K).min(axis=0)
+            ok = self.free(mover, poses, o, cen, look[:K, 2], look[2 * K + 1, 2], cl_disks)
+            k = 0 if mover == "left" else 1
+            hn = self.h(mid, yaw, c0, look[:K, k] + look[2 * K, 1 - k], look[K:2 * K])
+        return poses, gn, hn, self.keys(mover, poses), ok
 
     # -- finishing
     def _within_box(self, support: Footstep, foot: Footstep):
@@ -886,24 +953,11 @@ class _Search:
                 heapq.heappush(openl, (g + c, -1.0, tie, len(nodes) - 1))
                 tie += 1
             mover = other(side_f)
-            acts = self.lat.side_acts[mover]
-            cf, sf = math.cos(f[2]), math.sin(f[2])
-            poses = np.column_stack([f[0] + cf * acts[:, 0] - sf * acts[:, 1],
-                                     f[1] + sf * acts[:, 0] + cf * acts[:, 1],
-                                     f[2] + acts[:, 2]])
-            cen = self._centres(mover, poses) if self.grid is not None else None
-            ok = self.free(mover, poses, o, cen)
-            if not ok.any():
-                continue
-            sel = np.flatnonzero(ok)
-            poses = poses[sel]
-            cen = None if cen is None else cen[sel]
-            gn_all = g + self.lat.cost[sel] + self.step_cost_head(f[:2], f[2], poses[:, :2],
-                                                                  poses[:, 2])
-            hn = self.h_many(mover, poses, f, self.lat.cost[sel], cen)
+            poses, gn_all, hn, keys, ok = self.expand(side_f, f, o, g)
             fn = (gn_all + eps * hn).tolist()
             hl, gl = hn.tolist(), gn_all.tolist()
-            for j, kn in enumerate(self.keys(mover, poses)):
+            for j in np.flatnonzero(ok).tolist():
+                kn = keys[j]
                 if kn in closed:
                     continue
                 gn = gl[j]
@@ -931,11 +985,15 @@ def _check_obstacles_at(stance, goal_xy, search: _Search):
     for n, o in enumerate(search.obstacles, start=1):
         if o.contains(goal_xy):
             raise PlannerError(f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}) is inside obstacle {n}")
+    if not search.obstacles:
+        return
+    reach = search.sole_radius + search.cfg.margin      # nearer than this: the exact test
     for where, feet in (("goal", search.goal_feet), ("start", stance)):
         for side, foot in feet.items():
             pose = np.array([[foot.x, foot.y, foot.theta]])
             cen = search._centres(side, pose)[0]
-            for n in range(len(search.obstacles)):
+            near = np.hypot(*(search.ob_c - cen).T) < search.ob_r + reach
+            for n in np.flatnonzero(near).tolist():
                 if search.exact_free(side, pose, cen, [n])[0]:
                     continue
                 if where == "goal":
@@ -964,8 +1022,8 @@ def plan_to_goal(stance: dict[str, Footstep], goal_xytheta, params, nao,
     search = _Search(stance, goal_xy, goal_yaw, params, nao, cfg, obstacles, landmark)
     _check_obstacles_at(stance, goal_xy, search)
     if search.grid is not None and not all(
-            np.isfinite(search.grid.distance(k, search._centres(s, np.array(
-                [[stance[s].x, stance[s].y, stance[s].theta]]))))[0]
+            np.isfinite(search.grid.lookup(search._centres(s, np.array(
+                [[stance[s].x, stance[s].y, stance[s].theta]])))[0, k])
             for k, s in enumerate(("left", "right"))):
         raise PlannerError(f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}) is unreachable: "
                            f"obstacles close every way from the start to it")
