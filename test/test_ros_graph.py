@@ -137,7 +137,9 @@ def test_recorder_process_writes_mcap(tmp_path):
                                                         "/joint_states", "/diagnostics", "/clock"])
         states = probe.subscribe(JOINT_STATES)
         procs.wait_for_nodes(["/nao_hal", "/wpg_recorder"], timeout=20, node=probe.node)
-        probe.spin_until(lambda: len(states) > 20, what="20 /joint_states")
+        diags = probe.subscribe(DIAGNOSTICS)   # nao_hal's 1 Hz status: two, so one is recorded
+        probe.spin_until(lambda: len(states) > 20 and len(diags) >= 2,
+                         what="20 /joint_states and 2 /diagnostics")
         assert rec.stop() == 0, rec.output_tail()
     info = channel_info(out)
     assert info["/joint_states"]["count"] > 0 and info["/diagnostics"]["count"] > 0

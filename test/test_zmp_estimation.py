@@ -146,6 +146,22 @@ def test_trajectory_converges_as_t_squared(nao, rng):
     assert 3.0 < errors[0] / errors[1] < 5.0   # halving T quarters the error
 
 
+def test_central_sample_equals_the_trajectory_inner_samples(nao, rng):
+    # the online estimator's one-sample form against the batch form it stands for, and both
+    # against the exact ZMP of the motion (O(T²))
+    motion = Walkish(rng, nao)
+    T = 0.01
+    ts = np.arange(0.0, 0.3 + 1e-12, T)
+    states = [motion.state(t) for t in ts]
+    qs = np.array([s[0] for s in states])
+    batch = zmp.multibody_zmp_trajectory(nao.model, nao.data, qs, T, 0.01)
+    for k in range(1, len(ts) - 1):
+        one = zmp.multibody_zmp_central(nao.model, nao.data, qs[k - 1], qs[k], qs[k + 1], T, 0.01)
+        np.testing.assert_allclose(one, batch[k], rtol=0, atol=1e-12)
+        exact = zmp.multibody_zmp(nao.model, nao.data, *states[k], 0.01)
+        assert np.abs(one - exact).max() < 1e-5
+
+
 def test_trajectory_input_checks(nao):
     qs = np.tile(pin.neutral(nao.model), (2, 1))
     with pytest.raises(ValueError, match="at least 3"):

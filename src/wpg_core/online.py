@@ -68,8 +68,12 @@ class _Walk:
         return self.start + len(self.zmp)
 
 
+def _stance_mid(stance: dict[str, Footstep]) -> np.ndarray:
+    return 0.5 * (stance["left"].position + stance["right"].position)
+
+
 def _stance_sample(k: int, stance: dict[str, Footstep], support: str) -> SampleTargets:
-    mid = 0.5 * (stance["left"].position + stance["right"].position)
+    mid = _stance_mid(stance)
     feet = {s: np.array([stance[s].x, stance[s].y, 0.0, stance[s].theta]) for s in SIDES}
     return SampleTargets(k, mid, support, "double", feet)
 
@@ -140,8 +144,19 @@ class WalkSchedule:
                              {s: w.feet[s][i] for s in SIDES})
 
     def zmp_window(self, k: int, n: int) -> np.ndarray:
-        """(n, 2) ZMP reference of samples k ... k + n − 1."""
-        return np.array([self.sample(j).zmp_ref for j in range(k, k + n)])
+        """(n, 2) ZMP reference of samples k ... k + n − 1 (the ``zmp_ref`` of :meth:`sample`,
+        sliced from the walk's arrays: this runs every tick over N_L + 1 samples)."""
+        w = self.walk
+        if w is None:
+            return np.tile(_stance_mid(self.stance), (n, 1))
+        out = np.empty((n, 2))
+        a = min(max(w.start - k, 0), n)               # samples before the walk
+        b = min(max(w.end - k, a), n)                 # ... and in it
+        out[:a] = _stance_mid(self.stance)
+        out[a:b] = w.zmp[k + a - w.start:k + b - w.start]
+        if b < n:
+            out[b:] = _stance_mid(self._final_stance(w))
+        return out
 
     def walking(self, k: int) -> bool:
         return self.walk is not None and self.walk.start <= k < self.walk.end

@@ -142,6 +142,20 @@ def finite_difference_velocities(model: pin.Model, qs: np.ndarray,
     return v, a
 
 
+def multibody_zmp_central(model: pin.Model, data: pin.Data, q_prev: np.ndarray, q: np.ndarray,
+                          q_next: np.ndarray, sample_time: float, p_z: float = 0.0) -> np.ndarray:
+    """Multibody ZMP (2,) of the middle of three samples: ``multibody_zmp_trajectory`` of
+    (q_prev, q, q_next) at its inner sample, computed alone (one pinocchio call, not three).
+
+    v = (D_1 + D_0) / 2T, a = (D_1 − D_0) / T² with D_0 = q ⊖ q_prev, D_1 = q_next ⊖ q, as in
+    ``finite_difference_velocities``; this is what an online estimator needs per sample.
+    """
+    d0 = pin.difference(model, np.asarray(q_prev, float), np.asarray(q, float))
+    d1 = pin.difference(model, np.asarray(q, float), np.asarray(q_next, float))
+    T = float(sample_time)
+    return multibody_zmp(model, data, q, (d1 + d0) / (2.0 * T), (d1 - d0) / T ** 2, p_z)
+
+
 def multibody_zmp_trajectory(model: pin.Model, data: pin.Data, qs: np.ndarray,
                              sample_time: float, p_z: float = 0.0) -> np.ndarray:
     """Multibody ZMP (eq. 2.120-2.121) of every sample of ``qs`` (K, nq): (K, 2).

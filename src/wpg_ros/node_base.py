@@ -14,7 +14,9 @@
 
 from __future__ import annotations
 
+import os
 import signal
+import time
 import sys
 import traceback
 from collections.abc import Callable, Mapping
@@ -30,6 +32,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from wpg_msgs_py.topics import DIAGNOSTICS, Topic
+
+from .executor import spin
 
 PARAMS_DIR = Path(__file__).resolve().parents[2] / "params"
 
@@ -148,6 +152,19 @@ class WpgNode(Node):
                                         topic.qos if qos is None else qos, raw=raw)
 
 
+#: Set to a directory to profile each node's spin with cProfile (``<dir>/<node>.prof``).
+PROFILE_ENV = "WPG_PROFILE_DIR"
+
+
+def _profiler():
+    if not os.environ.get(PROFILE_ENV):
+        return None
+    import cProfile
+
+    Path(os.environ[PROFILE_ENV]).mkdir(parents=True, exist_ok=True)
+    return cProfile.Profile(time.process_time)  # CPU time: the suite shares 2 cores
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """``rclpy.init``, build the node, spin until Ctrl-C / SIGTERM / shutdown, clean up.
 
@@ -158,9 +175,12 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node = None
     status = 0
+    profile = _profiler()
     try:
         node = factory()
-        rclpy.spin(node)
+        if profile is not None:
+            profile.enable()
+        spin(node)  # wpg_ros.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # report on stderr (captured by processes.py), then exit 1
@@ -173,6 +193,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         traceback.print_exc()
         status = 1
     finally:
+        if profile is not None and node is not None:
+            profile.disable()
+            profile.dump_stats(Path(os.environ[PROFILE_ENV]) / f"{node.get_name()}.prof")
         if node is not None:
             close = getattr(node, "close", None)
             if callable(close):

@@ -35,9 +35,9 @@ class ZmpStream:
     """Pairs joints and base by sample, emits ZMP(j) once q(j + 1) is known."""
 
     def __init__(self, nao, sample_time: float, p_z: float):
-        from wpg_core.zmp_estimation import multibody_zmp_trajectory
+        from wpg_core.zmp_estimation import multibody_zmp_central
 
-        self._zmp = multibody_zmp_trajectory
+        self._zmp = multibody_zmp_central
         self.nao, self.T, self.p_z = nao, sample_time, p_z
         self.data = nao.model.createData()
         self._joints: dict[int, np.ndarray] = {}
@@ -59,8 +59,8 @@ class ZmpStream:
         while self.next is not None and self.next + 1 in self.q:
             k = self.next
             prev = self.q[k - 1] if k - 1 in self.q else self.q[k]
-            qs = np.array([prev, self.q[k], self.q[k + 1]])
-            out.append((k, self._zmp(self.nao.model, self.data, qs, self.T, self.p_z)[1]))
+            out.append((k, self._zmp(self.nao.model, self.data, prev, self.q[k], self.q[k + 1],
+                                     self.T, self.p_z)))
             self.q.pop(k - 1, None)
             self.next = k + 1
         return out
