@@ -31,6 +31,7 @@ with κ = 0 stage 2 overshoots by ~40 % (stage-2 max error 11 mm → 5 mm on the
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -92,9 +93,10 @@ class WalkResult:
 
 
 def sole_pose(row: np.ndarray) -> pin.SE3:
-    """Sole pose from a feet-trajectory row [x, y, z, yaw] (the soles stay flat)."""
-    x, y, z, yaw = row
-    return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, z]))
+    """Sole pose from a feet-trajectory row [x, y, z, yaw] (the soles stay flat: R = Rz(yaw))."""
+    x, y, z, yaw = row.tolist() if isinstance(row, np.ndarray) else row
+    c, s = math.cos(yaw), math.sin(yaw)
+    return pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
 
 
 class PikStream:
@@ -111,9 +113,11 @@ class PikStream:
     def solve(self, com: np.ndarray, support: str, feet: dict[str, np.ndarray],
               landmark: np.ndarray):
         head = self.ik.stack.frame_translation(self.q, self._head)
+        yaw, pitch = gaze_angles(head, landmark)
         targets = IKTargets(com=np.asarray(com, dtype=float), support_side=support,
-                            feet={s: sole_pose(feet[s]) for s in SIDES},
-                            gaze=tuple(float(a) for a in gaze_angles(head, landmark)))
+                            feet={"right": sole_pose(feet["right"]),
+                                  "left": sole_pose(feet["left"])},
+                            gaze=(float(yaw), float(pitch)))
         res = self.ik.solve(self.q, targets, steps=self.ik.params.sample_iterations)
         self.q_before = self.q
         self.q = res.q

@@ -57,7 +57,9 @@ If a step takes the closest pair below d_s (and closer than before), it is halve
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -67,7 +69,7 @@ from ..model import NaoModel
 from .collision import SelfCollision
 from .nullspace import NullspaceSolver
 from .qp import CascadeQPSolver
-from .tasks import TaskStack, support_polygon, yaw_pitch  # noqa: F401  (re-exported)
+from .tasks import TaskStack, error_dict, support_polygon, yaw_pitch  # noqa: F401 (re-export)
 
 STALL_AFTER = 8     # steps in a row without a new lowest error: stalled
 BACKTRACK = 6       # step halvings at most when a step would enter the security distance
@@ -91,7 +93,13 @@ class IKResult:
     q: np.ndarray
     iterations: int
     converged: bool
-    errors: dict[str, float] = field(default_factory=dict)
+    task_errors_sq: np.ndarray | None = None    # squared task error norms (tasks.ERROR_NAMES)
+    posture_ref: np.ndarray | None = None       # the posture reference of the solve
+
+    @cached_property
+    def errors(self) -> dict[str, float]:
+        """Per-task error norms at ``q`` (m, rad), made on first use."""
+        return error_dict(self.task_errors_sq, self.posture_ref, self.q)
 
 
 class PrioritizedIK:
@@ -153,11 +161,13 @@ class PrioritizedIK:
         scale = p.sample_tolerance_scale if steps > 0 else 1.0
         model = nao.model
         q = np.array(q0, dtype=float)
-        q[7:] = np.minimum(np.maximum(q[7:], nao.lower), nao.upper)
+        joints = q[7:]
+        np.minimum(np.maximum(joints, nao.lower, out=joints), nao.upper, out=joints)
         stack.set_targets(targets)
         stack.set_start(q, velocity_dt)
         coupled = nao.couple_hip_yaw_pitch
-        prev = best = np.inf
+        best = np.inf
+        prev_sq = None                # squared errors before the last step (norm: if tested)
         since_best = 0
         k = 0
         stack.update(q, gain)
@@ -173,11 +183,12 @@ class PrioritizedIK:
                     best, since_best = E, 0
                 else:
                     since_best += 1
+                prev = np.inf if prev_sq is None else math.sqrt(prev_sq.sum())
                 if (k >= max(try_max, steps) or abs(prev - E) < p.cvd_tol     # seed's cvdTol
                         or since_best >= STALL_AFTER):                        # no progress
                     converged = False
                     break
-            prev = stack.total_error
+            prev_sq = stack._sq
             x = self.solver.step(stack)
             if not np.isfinite(x).all():
                 converged = False
@@ -187,10 +198,11 @@ class PrioritizedIK:
                 x[r] = x[l] = 0.5 * (x[r] + x[l])
             d_prev = stack.min_distance
             alpha = gain
+            lo, hi = stack.bounds                                # QP round-off (1e-9) only
             for _ in range(BACKTRACK):
-                q_new = pin.integrate(model, q, alpha * x)           # eq. 2.50
-                lo, hi = stack.bounds                        # QP round-off (1e-9) only
-                q_new[7:] = np.minimum(np.maximum(q_new[7:], lo), hi)
+                q_new = pin.integrate(model, q, x if alpha == 1.0 else alpha * x)   # eq. 2.50
+                joints = q_new[7:]
+                np.minimum(np.maximum(joints, lo, out=joints), hi, out=joints)
                 if coupled:
                     q_new[self._hips[1]] = q_new[self._hips[0]]
                 stack.update(q_new, gain)
@@ -200,7 +212,8 @@ class PrioritizedIK:
                 alpha *= 0.5          # the step jumped into d_s: shorten it (see docstring)
             q = q_new
             k += 1
-        return IKResult(q=q, iterations=k, converged=converged, errors=stack.errors)
+        return IKResult(q=q, iterations=k, converged=converged, task_errors_sq=stack._sq,
+                        posture_ref=stack.q_ref)
 
 
 def crouched_guess(nao: NaoModel, feet: dict[str, pin.SE3] | None = None) -> np.ndarray:

@@ -111,29 +111,55 @@ class CascadeQPSolver:
         self._l = np.full(self.n_in, -INF)
         self._u = np.full(self.n_in, INF)
         self.qp_solves = 0                      # statistics: how often a QP was needed
-        # one-pass path: [coupling rows; the 17 task rows] in a Fortran buffer, block layout
+        # one-pass path: [coupling rows; the 17 task rows] in a C buffer (M.T is Fortran), and
+        # every work array of ``_fast_step`` with its views made once
         from .tasks import N_TASK_ROWS, ROWS
-        self.k0 = 0 if coupling is None else len(coupling)
-        self._M = np.zeros((self.k0 + N_TASK_ROWS, nv), order="C")   # M.T is Fortran
-        if coupling is not None:
-            self._M[:self.k0] = coupling / np.linalg.norm(coupling, axis=1, keepdims=True)
-        self._blocks = [(self.k0 + r.start, self.k0 + r.stop) for r in ROWS.values()]
-        m = self.k0 + N_TASK_ROWS
-        self._y = np.zeros(m)
-        self._Q = np.zeros((nv, nv), order="F")
-        self._mask = np.zeros((m, len(self._blocks)))
-        for c, (_, s1) in enumerate(self._blocks):
-            self._mask[:s1, c] = 1.0
-        # block layout of the one-pass solve (task rows only)
+        self.k0 = k0 = 0 if coupling is None else len(coupling)
         nt = N_TASK_ROWS
-        self._upper = np.triu(np.ones((nt, nt)))
-        self._blockdiag = np.zeros((nt, nt))
+        self.m = m = k0 + nt
+        self._M = np.zeros((m, nv), order="C")
+        if coupling is not None:
+            self._M[:k0] = coupling / np.linalg.norm(coupling, axis=1, keepdims=True)
+        self._MT = self._M.T
+        blockdiag = np.zeros((nt, nt))
         for r in ROWS.values():
-            self._blockdiag[r, r] = 1.0
-        self._level_of_group = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0],
-                                         [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-        self._row_level = np.concatenate([np.full(r.stop - r.start, b)
-                                          for b, r in enumerate(ROWS.values())])
+            blockdiag[r, r] = 1.0
+        # R_ii^T blocks of L = R^T on the diagonal: upper triangle of R, level blocks only
+        self._upper = np.triu(np.ones((nt, nt)))
+        self._block_upper = self._upper * blockdiag
+        groups = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0],
+                           [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
+        row_level = np.concatenate([np.full(r.stop - r.start, b)
+                                    for b, r in enumerate(ROWS.values())])
+        # lambda_i of every task row from the squared error norms (com, sup p, sup R, ...)
+        self._sq_to_rows = self.adaptive * groups[:, row_level]
+        self._lam_rows = np.zeros(nt)
+        self._K = np.zeros((nt, nt))
+        self._K_diag = self._K.reshape(-1)[::nt + 1]
+        self._Lt = np.zeros((nt, nt))
+        self._LbdT = np.zeros((nt, nt), order="F")
+        self._rhs = np.zeros(nt)
+        self._y = np.zeros((m, 1))
+        self._mask = np.zeros((m, 4))
+        for c, r in enumerate(ROWS.values()):
+            self._mask[:k0 + r.stop, c] = 1.0
+        self._my = np.zeros((m, 4))
+        self._Q = np.zeros((nv, nv), order="F")
+        self._Q_task = self._Q[:, :m]                 # range of M^T
+        self._Q_null = self._Q[:, m:]                 # null(M): the posture level's space
+        self._B = self._Q_null[6:]                    # posture rows A = [0 I] times Q_null
+        self._BT = self._B.T
+        self._G = np.zeros((nv - m, nv - m), order="F")
+        self._G_diag = self._G.reshape(-1, order="F")[::nv - m + 1]
+        self._X = np.zeros((nv, 5), order="F")        # x after levels 1..4 and posture
+        self._X4 = self._X[:, :4]
+        self._x4 = self._X[:, 3]
+        self._x4_joints = self._x4[6:]
+        self._x = self._X[:, 4]
+        self._X_joints = self._X[6:]
+        self._X_below = self._X[:, 1:]                # after levels 2.. (collision: level 2)
+        self._r_post = np.zeros(n_joints)
+        self._rhs_post = np.zeros(nv - m)
 
     def _qp(self, level: int):
         qp = self._qps.get(level)
@@ -213,51 +239,58 @@ class CascadeQPSolver:
         meets an inequality: every intermediate x_i is checked against the joint box, the
         balance and the collision rows (one vectorised test each).
         """
-        M, e = self._M, stack.e
-        k0 = self.k0
+        M, k0, m = self._M, self.k0, self.m
         M[k0:] = stack.A
-        m = M.shape[0]
-        qr, tau = lapack.dgeqrf(M.T)[:2]
-        if np.abs(np.diagonal(qr)).min() <= FAST_RANK_TOL:
+        qr, tau, _, info = lapack.dgeqrf(self._MT)
+        R = qr[:m, :m]
+        if np.abs(R.diagonal()).min() <= FAST_RANK_TOL:
             return None
         # Levels 1..4 at once. Level i is y_i = (L_ii^T L_ii + lam_i I)^-1 L_ii^T (e_i - L_i,<i
         # y_<i); multiplied out, all four are one block lower-triangular system
         #     (Lbd^T L + Lambda) y = Lbd^T e,     Lbd = blockdiag(L_ii),  Lambda = diag(lam_i),
-        # solved by one LAPACK call.
-        L = (qr[k0:m, k0:m] * self._upper).T                          # task rows/cols of R^T
-        LbdT = (L * self._blockdiag).T
-        K = LbdT @ L
-        sq = stack._sq        # squared error norms: com, sup p, sup R, flo p, flo R, gaze
-        lam = self.lam + self.adaptive * (sq @ self._level_of_group)
-        K.flat[::K.shape[0] + 1] += lam[self._row_level]
-        y = self._y
-        y[k0:], info = lapack.dgesv(K, LbdT @ e)[2:]
+        # solved by one LAPACK call (L = R^T on the task rows: Lbd^T = blockdiag(R_ii)).
+        Rt = R[k0:, k0:]
+        Lt, LbdT, K = self._Lt, self._LbdT, self._K
+        np.multiply(Rt, self._upper, out=Lt)                          # L^T
+        np.multiply(Rt, self._block_upper, out=LbdT)
+        np.matmul(LbdT, Lt.T, out=K)
+        np.dot(stack._sq, self._sq_to_rows, out=self._lam_rows)      # ||e_i||^2 per row
+        self._lam_rows += self.lam
+        self._K_diag += self._lam_rows
+        np.matmul(LbdT, stack.e, out=self._rhs)
+        y, info = lapack.dgesv(K, self._rhs, overwrite_a=1, overwrite_b=1)[2:]
         if info != 0:
             return None
+        self._y[k0:, 0] = y
         Q = self._Q
-        Q[:, :m] = qr
-        W = lapack.dorgqr(Q, tau, overwrite_a=0)[0]                 # nv x nv, orthonormal
-        X = W[:, :m] @ (self._mask * y[:, None])                     # x after levels 1..4
-        W2 = W[:, m:]
-        x4 = X[:, -1]
-        e_post = stack.e_post                                       # posture: A = [0 I]
-        B = W2[6:]
-        G = B.T @ B
-        G.flat[::G.shape[0] + 1] += self.lam + self.adaptive * (e_post @ e_post)
-        u, info = lapack.dposv(G, B.T @ (e_post - x4[6:]))[1:]
+        self._Q_task[:] = qr
+        info = lapack.dorgqr(Q, tau, overwrite_a=1)[2]              # nv x nv, orthonormal
         if info != 0:
             return None
-        x = x4 + W2 @ u
-        X = np.column_stack([X, x])
+        np.multiply(self._mask, self._y, out=self._my)
+        np.matmul(self._Q_task, self._my, out=self._X4)              # x after levels 1..4
+        e_post = stack.e_post                                       # posture: A = [0 I]
+        G = self._G
+        np.matmul(self._BT, self._B, out=G)
+        self._G_diag += self.lam + self.adaptive * float(e_post @ e_post)
+        np.subtract(e_post, self._x4_joints, out=self._r_post)
+        np.matmul(self._BT, self._r_post, out=self._rhs_post)
+        u, info = lapack.dposv(G, self._rhs_post, overwrite_a=1, overwrite_b=1)[1:]
+        if info != 0:
+            return None
+        x = self._x
+        np.matmul(self._Q_null, u, out=x)
+        x += self._x4
+        X = self._X
         lo, hi = stack.box
-        J = X[6:]
+        J = self._X_joints
         if not ((J >= lo[:, None] - FEAS_TOL).all() and (J <= hi[:, None] + FEAS_TOL).all()):
             return None
         if C_bal is not None and not (C_bal @ X <= d_bal[:, None] + FEAS_TOL).all():
             return None
-        if C_col is not None and not (C_col @ X[:, 1:] <= d_col[:, None] + FEAS_TOL).all():
+        if C_col is not None and not (C_col @ self._X_below <= d_col[:, None] + FEAS_TOL).all():
             return None
-        return x
+        return x.copy()
 
     def _cascade(self, levels, box) -> np.ndarray:
         """Alg. 2.5 level by level (the general path)."""

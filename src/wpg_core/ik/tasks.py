@@ -50,13 +50,6 @@ def yaw_pitch(R: np.ndarray) -> tuple[float, float]:
             float(np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))))
 
 
-def yaw_pitch_rows(psi: float, theta: float) -> np.ndarray:
-    """(2, 3) rows of E^-1 mapping the world angular velocity to (psi_dot, theta_dot), ZYX."""
-    c, s = np.cos(psi), np.sin(psi)
-    t = np.tan(theta)
-    return np.array([[c * t, s * t, 1.0], [-s, c, 0.0]])
-
-
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of (N, 2) points."""
     pts = sorted(map(tuple, np.round(points, 12)))
@@ -151,12 +144,18 @@ class TaskStack:
         tol = np.array([p.tol_position, p.tol_position, p.tol_orientation, p.tol_position,
                         p.tol_orientation, p.tol_gaze])
         self._tol2 = tol * tol
+        self._tol2_scaled = {}
+        self._reach = {}                           # joint reach per velocity_dt (set_start)
         self.q_ref = None
         self.targets = None
         self._polygon_key = None
         self.bounds = (nao.lower, nao.upper)
         self._q_kin = None
         self._J, self._pose = {}, {}
+        self._E = np.zeros((2, 3))                 # E^-1[:2] of the head, eq. 3.19
+        self._E[0, 2] = 1.0
+        self._e2 = np.zeros(N_TASK_ROWS)
+        self._box = None
         self.min_distance = np.inf
         self.polygon = (np.zeros((0, 2)), np.zeros(0))
 
@@ -165,7 +164,10 @@ class TaskStack:
         limits over it: |q - q0| <= velocity_limit * velocity_dt (per joint)."""
         lo, hi = self.nao.lower, self.nao.upper
         if velocity_dt > 0.0:
-            reach = self.nao.velocity_limit * velocity_dt * (1.0 - 1e-9)   # float margin
+            reach = self._reach.get(velocity_dt)
+            if reach is None:
+                reach = self._reach[velocity_dt] = \
+                    self.nao.velocity_limit * velocity_dt * (1.0 - 1e-9)    # float margin
             j0 = q0[7:]
             lo, hi = np.maximum(lo, j0 - reach), np.minimum(hi, j0 + reach)
         self.bounds = (lo, hi)
@@ -181,8 +183,11 @@ class TaskStack:
                      (f[targets.support_side].translation, f[targets.support_side].rotation),
                      (f[self.floating_side].translation, f[self.floating_side].rotation)]
         h = self.params.contact_height
-        key = b"".join(side.encode() + f[side].homogeneous.tobytes() for side in SIDES
-                       if abs(f[side].translation[2]) <= h)        # the feet in contact only
+        key = []                                                # the feet in contact only
+        for side in SIDES:
+            pose = f[side]
+            if abs(pose.translation[2]) <= h:
+                key += (side, pose.homogeneous.tobytes())
         if key != self._polygon_key:
             self._polygon_key = key
             # Static balance (eq. 3.12) is a quasi-static criterion: while walking, the CoM
@@ -201,47 +206,74 @@ class TaskStack:
         The kinematics are reused when ``q`` is the configuration of the previous call (the
         warm start of a sample is the last configuration evaluated in the sample before).
         """
-        model, data, A, e = self.model, self.data, self.A, self.e
         if self._q_kin is None or (q != self._q_kin).any():
-            pin.computeJointJacobians(model, data, q)                  # FK + joint Jacobians
-            pin.updateFramePlacements(model, data)
-            A[0:3] = pin.jacobianCenterOfMass(model, data, False)      # eq. 3.13
-            for side, fid in self.fid.items():
-                self._J[side] = pin.getFrameJacobian(model, data, fid, LWA)
-                oMf = data.oMf[fid]
-                self._pose[side] = (oMf.translation, oMf.rotation)
-            R = data.oMf[self.fid_head].rotation
-            psi = math.atan2(R[1, 0], R[0, 0])
-            theta = math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))
-            self._head = (psi, theta)
-            # Head: eq. 3.19, yaw/pitch of the head frame with the analytical-Jacobian rows.
-            A[15:17] = yaw_pitch_rows(psi, theta) @ pin.getFrameJacobian(
-                model, data, self.fid_head, LWA)[3:]
-            if self.collision is not None:
-                self.min_distance = self.collision.update(data)        # all pairs, coal
-            self._q_kin = q.copy()
-        e[0:3] = self._des[0][0] - data.com[0]
+            self._kinematics(q)
+        A, e = self.A, self.e
+        A[3:9] = self._J[self.targets.support_side]                   # feet in priority order
+        A[9:15] = self._J[self.floating_side]
+        np.subtract(self._des[0][0], self._com, out=e[0:3])
         for row, side, (p_des, R_des) in ((3, self.targets.support_side, self._des[1]),
                                           (9, self.floating_side, self._des[2])):
             p, R = self._pose[side]
-            e[row:row + 3] = p_des - p                                 # eq. 3.2, position
+            np.subtract(p_des, p, out=e[row:row + 3])                  # eq. 3.2, position
             e[row + 3:row + 6] = pin.log3(R_des @ R.T)                 # orientation (SO(3) log)
-            A[row:row + 6] = self._J[side]
         psi, theta = self._head
         gaze = self.targets.gaze
         e[15] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
         e[16] = gaze[1] - theta
-        joints = q[7:]
         if self.q_ref is not None:
-            np.multiply(self.params.posture_gain, self.q_ref - joints, out=self.e_post)
+            np.subtract(self.q_ref, q[7:], out=self.e_post)
+            self.e_post *= self.params.posture_gain
         else:
             self.e_post[:] = 0.0
-        lo, hi = self.bounds
-        self.box = ((lo - joints) / gain, (hi - joints) / gain)
+        self._gain = gain
+        self._box = None
         self.q = q
-        sq = np.add.reduceat(e * e, _NORM_GROUPS)
-        self._sq = sq
-        self.total_error = math.sqrt(sq.sum())      # Alg. 2.4 line 3 (posture excluded)
+        np.multiply(e, e, out=self._e2)
+        self._sq = np.add.reduceat(self._e2, _NORM_GROUPS)
+
+    def _kinematics(self, q: np.ndarray) -> None:
+        """One pass of pinocchio at ``q``: FK + joint Jacobians, the 3 frames, CoM and its
+        Jacobian, the head's yaw/pitch rows and the collision distances."""
+        model, data, A = self.model, self.data, self.A
+        pin.computeJointJacobians(model, data, q)                      # FK + joint Jacobians
+        pin.updateFramePlacements(model, data)
+        A[0:3] = pin.jacobianCenterOfMass(model, data, False)          # eq. 3.13
+        self._com = data.com[0]
+        oMf = data.oMf
+        for side, fid in self.fid.items():
+            self._J[side] = pin.getFrameJacobian(model, data, fid, LWA)
+            M = oMf[fid]
+            self._pose[side] = (M.translation, M.rotation)
+        (r11, _, _), (r21, _, _), (r31, r32, r33) = oMf[self.fid_head].rotation.tolist()
+        psi = math.atan2(r21, r11)
+        theta = math.atan2(-r31, math.hypot(r32, r33))
+        self._head = (psi, theta)
+        # Head: eq. 3.19, yaw/pitch of the head frame with the analytical-Jacobian rows
+        # E^-1(psi, theta)[:2] = [[c t, s t, 1], [-s, c, 0]] (module docstring)
+        c, s, t = float(np.cos(psi)), float(np.sin(psi)), float(np.tan(theta))
+        E = self._E
+        E[0, 0], E[0, 1], E[1, 0], E[1, 1] = c * t, s * t, -s, c
+        np.dot(E, pin.getFrameJacobian(model, data, self.fid_head, LWA)[3:], out=A[15:17])
+        if self.collision is not None:
+            self.min_distance = self.collision.update(data)            # all pairs, coal
+        self._q_kin = q.copy()
+
+    @property
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint-limit bounds on the joint part of x (eq. 3.5) at the last ``update``, divided
+        by its gain (computed on first use)."""
+        if self._box is None:
+            lo, hi = self.bounds
+            joints = self.q[7:]
+            self._box = ((lo - joints) / self._gain, (hi - joints) / self._gain)
+        return self._box
+
+    @property
+    def total_error(self) -> float:
+        """Norm of the stacked task error at the last ``update`` (Alg. 2.4 line 3; posture
+        excluded)."""
+        return math.sqrt(self._sq.sum())
 
     def frame_translation(self, q: np.ndarray, fid: int) -> np.ndarray:
         """World position of frame ``fid`` at ``q``: from the last kinematics if they were at
@@ -266,7 +298,7 @@ class TaskStack:
         N, h = self.polygon
         if len(h):
             C_bal = N @ self.A[0:2]                                    # eq. 3.12 (per edge)
-            d_bal = h - N @ self.data.com[0][:2]
+            d_bal = h - N @ self._com[:2]
         C_col = d_col = None
         if self.collision is not None:
             C_col, d_col = self.collision.rows(self.data, compute=False)   # eq. 3.9
@@ -274,12 +306,21 @@ class TaskStack:
 
     def converged(self, scale: float = 1.0) -> bool:
         """Every task of Table 4-2 within ``scale`` times its own tolerance (IKParams.tol_*)."""
-        return bool((self._sq <= (scale * scale) * self._tol2).all())
+        tol2 = self._tol2_scaled.get(scale)
+        if tol2 is None:
+            tol2 = self._tol2_scaled[scale] = (scale * scale) * self._tol2
+        return bool((self._sq <= tol2).all())
 
     @property
     def errors(self) -> dict[str, float]:
         """Per-task error norms at the last ``update`` (m, rad)."""
-        out = dict(zip(ERROR_NAMES, np.sqrt(self._sq).tolist()))
-        ref = self.q_ref if self.q_ref is not None else self.q[7:]
-        out["posture"] = float(np.linalg.norm(ref - self.q[7:]))
-        return out
+        return error_dict(self._sq, self.q_ref, self.q)
+
+
+def error_dict(sq: np.ndarray, q_ref: np.ndarray | None, q: np.ndarray) -> dict[str, float]:
+    """Per-task error norms (m, rad) from the squared norms ``sq`` (``ERROR_NAMES`` order) and
+    the posture error |q_ref - joints| (0 without a reference)."""
+    out = dict(zip(ERROR_NAMES, np.sqrt(sq).tolist()))
+    ref = q_ref if q_ref is not None else q[7:]
+    out["posture"] = float(np.linalg.norm(ref - q[7:]))
+    return out
