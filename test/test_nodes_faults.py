@@ -16,7 +16,6 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from wpg_msgs_py.convert import (joint_positions, joint_state, point_stamped,
@@ -25,6 +24,7 @@ from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEP_GOALS, FOOTSTEPS, GAZE_TAR
                                 JOINT_COMMANDS, JOINT_STATES, LANDMARK, STAGE1_TASKS,
                                 STAGE2_TASKS)
 from wpg_ros.env import ros_environment
+from wpg_ros.executor import LeanExecutor
 from wpg_ros.launch import node_factory
 from wpg_ros.pipeline import tasks_msg
 
@@ -36,7 +36,7 @@ class Graph:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor = LeanExecutor(context=ctx)   # the nodes' own executor
         self.nodes = []
         self.probe = rclpy.create_node("fault_probe", context=ctx,
                                        start_parameter_services=False)

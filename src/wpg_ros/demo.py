@@ -76,9 +76,9 @@ class Monitor:
 
         self.node = rclpy.create_node("wpg_demo", context=context,
                                       start_parameter_services=False)
-        from rclpy.executors import SingleThreadedExecutor
+        from .executor import LeanExecutor
 
-        self.executor = SingleThreadedExecutor(context=context)
+        self.executor = LeanExecutor(context=context)
         self.executor.add_node(self.node)
         self.t_ns, self.pattern = t_ns, pattern
         self.errors: list[str] = []

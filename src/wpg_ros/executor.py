@@ -161,6 +161,14 @@ class LeanExecutor(Executor):
             return
         if not self._context.ok():
             raise ExternalShutdownException()
+        try:
+            self._dispatch(ents, ws)
+        except Exception:
+            if not self._context.ok():   # SIGINT/shutdown arrived mid-dispatch (takes and
+                raise ExternalShutdownException() from None  # publishes then fail): a stop
+            raise
+
+    def _dispatch(self, ents: _Entities, ws) -> None:
         timers = ws.get_ready_entities("timer")
         subs = ws.get_ready_entities("subscription")
         guards = ws.get_ready_entities("guard_condition")
