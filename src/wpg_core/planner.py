@@ -631,25 +631,39 @@ class _FloorGrid:
         cur = np.where(Df[cur] > arrival, p[cur], cur)
         self.arrive_ = way[cur].reshape(n)
         # one lookup table, a row per cell: [D to goal centre 0, to 1, clearance lower bound,
-        # way, arrival], framed by a border of off-grid rows [0, 0, pad, nan, nan]
-        table = np.empty((n[0] + 2, n[1] + 2, 5))
-        table[...] = (0.0, 0.0, pad, np.nan, np.nan)
-        table[1:-1, 1:-1] = np.stack([self.D[0], self.D[1], self.clear - res / math.sqrt(2.0),
-                                      self.way_, self.arrive_], axis=-1)
-        self.table = table.reshape(-1, 5)
+        # way, arrival, clearance upper bound], framed by a border of off-grid rows
+        # [0, 0, pad, nan, nan, inf]
+        table = np.empty((n[0] + 2, n[1] + 2, 6))
+        table[...] = (0.0, 0.0, pad, np.nan, np.nan, np.inf)
+        e = res / math.sqrt(2.0)
+        table[1:-1, 1:-1] = np.stack([self.D[0], self.D[1], self.clear - e, self.way_,
+                                      self.arrive_, self.clear + e], axis=-1)
+        self.table = table.reshape(-1, 6)
         self.stride = n[1] + 2
         self.inv_res = 1.0 / res
 
     def lookup(self, xy) -> np.ndarray:
-        """Rows [D_0, D_1, clearance, way, arrival] (K, 5) at points (K, 2), from the nearest cell
-        (a point is within res/√2 of it: D's and the clearance's error terms cover that): D_k a
-        lower bound (m) of the path length to goal centre k, the clearance one of the distance to
-        every obstacle, way the direction (rad) of the shortest way to the goal there, arrival
-        the one it arrives in. Beyond half a cell off the grid: 0, 0, pad, nan, nan (every
-        obstacle is more than pad away)."""
+        """Rows [D_0, D_1, clearance, way, arrival, clearance⁺] (K, 6) at points (K, 2), from the
+        nearest cell (a point is within res/√2 of it: D's and the clearances' error terms cover
+        that): D_k a lower bound (m) of the path length to goal centre k, the clearance one of the
+        distance to every obstacle (clearance⁺ an upper bound), way the direction (rad) of the
+        shortest way to the goal there, arrival the one it arrives in. Beyond half a cell off the
+        grid: 0, 0, pad, nan, nan, inf (every obstacle is more than pad away)."""
         ij = np.rint((xy - self.lo) * self.inv_res).astype(np.intp)
         np.clip(ij, -1, self.n, out=ij)
         return self.table[ij[:, 0] * self.stride + ij[:, 1] + (self.stride + 1)]
+
+
+_KEY_MULT = np.array([1 << 31, 1 << 10, 1 << 1], dtype=np.int64)
+_KEY_OFFSET = (1 << 20 << 31) + (1 << 20 << 10) + (1 << 8 << 1)
+
+
+def _abs_wrap(x):
+    """|wrap_angle(x)| of an array, in place (x is overwritten and returned)."""
+    x += math.pi
+    np.remainder(x, 2.0 * math.pi, out=x)
+    x -= math.pi
+    return np.abs(x, out=x)
 
 
 def _rot(theta, v):
@@ -723,16 +737,19 @@ class _Search:
                                          np.zeros((1, 2)), disks, acts[:, :2]])
 
     # -- collision
-    def free(self, side, poses, old, cen=None, cl=None, cl_old=None, cl_disks=None) -> np.ndarray:
+    def free(self, side, poses, old, cen=None, cl=None, cl_old=None, cl_disks=None,
+             cl_hi=None) -> np.ndarray:
         """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
         (every landing sole ≥ margin, the centre's sweep ≥ half width + margin). The grid's
-        clearance passes the clearly free ones; the rest get the exact distance. ``cen``: the
-        poses' sole centres; ``cl``, ``cl_old``, ``cl_disks``: the grid's clearance at them, at
-        the old centre and the least over each sole's disks, if known.
+        clearance passes the clearly free ones and fails the clearly blocked ones; the rest get
+        the exact distance. ``cen``: the poses' sole centres; ``cl``, ``cl_old``, ``cl_disks``,
+        ``cl_hi``: the grid's clearance at them, at the old centre, the least over each sole's
+        disks and the upper bound at them, if known.
 
         The grid test: clearance c is 1-Lipschitz, so along a sweep of length L between centres
         of clearance c0, c1 it is ≥ max(c0 − t, c1 − (L − t)) ≥ (c0 + c1 − L) / 2; a sole lies
-        within ``disk_radius`` of one of its disk centres."""
+        within ``disk_radius`` of one of its disk centres. A sweep ends at the new centre: an
+        upper bound there below half the width + margin fails it."""
         K = len(poses)
         ok = np.ones(K, dtype=bool)
         if self.grid is None:
@@ -745,12 +762,14 @@ class _Search:
             n = len(self.disks[side])
             look = self.grid.lookup(np.vstack([cen, cen_old[None],
                                                self._disk_centres(side, poses).reshape(-1, 2)]))
-            cl, cl_old = look[:K, 2], look[K, 2]
+            cl, cl_old, cl_hi = look[:K, 2], look[K, 2], look[:K, 5]
             cl_disks = look[K + 1:, 2].reshape(n, K).min(axis=0)
         half_len = 0.5 * np.hypot(cen[:, 0] - cen_old[0], cen[:, 1] - cen_old[1])
         sure = ((cl_disks >= m + self.disk_radius)
                 & (0.5 * (cl + cl_old) - half_len >= self.half_width + m))
-        todo = np.flatnonzero(~sure)
+        blocked = cl_hi < self.half_width + m
+        ok[blocked] = False
+        todo = np.flatnonzero(~(sure | blocked))
         if len(todo) == 0:
             return ok
         reach = float(np.max(half_len[todo])) * 2.0 + self.sole_radius + m
@@ -812,22 +831,30 @@ class _Search:
         dx, dy = self.goal_xy[0] - mid[:, 0], self.goal_xy[1] - mid[:, 1]
         d = np.hypot(dx, dy)
         bearing = np.arctan2(dy, dx)
-        a = np.abs(wrap_angle(bearing - yaw))
-        b0 = np.abs(wrap_angle(bearing - self.goal_yaw))
+        way_too = path is not None and self.estimate > 0.0
+        ang = np.empty((6 if way_too else 3, len(d)))     # the angles, wrapped at once
+        np.subtract(bearing, yaw, out=ang[0])
+        np.subtract(bearing, self.goal_yaw, out=ang[1])
+        np.subtract(self.goal_yaw, yaw, out=ang[2])
+        if way_too:
+            way, arr = look_mid[:, 3], look_mid[:, 4]
+            np.subtract(way, yaw, out=ang[3])
+            np.subtract(way, arr, out=ang[4])
+            np.subtract(arr, self.goal_yaw, out=ang[5])
+        ang = _abs_wrap(ang)
+        a, b0, dpsi = ang[0], ang[1], ang[2]
         b = np.maximum(0.0, b0 - self.end_slack)
-        dpsi = np.abs(wrap_angle(self.goal_yaw - yaw))
         h = lat.cost_lower_bound(d, a, b, dpsi)
         if path is None:
             if self.estimate > 0.0:
                 h = np.maximum(h, self.estimate * lat.cost_estimate(d, a, b0, dpsi))
         else:
             h = np.maximum(h, 0.5 * path / lat.c_rate)
-            if self.estimate > 0.0:
-                way, arr = look_mid[:, 3], look_mid[:, 4]
+            if way_too:
                 on = np.isfinite(way) & np.isfinite(path)
-                a_w = np.where(on, np.abs(wrap_angle(way - yaw)), a)
-                bend = np.where(on, np.abs(wrap_angle(way - arr)), 0.0)
-                b_w = np.where(on, np.abs(wrap_angle(arr - self.goal_yaw)), b0)
+                a_w = np.where(on, ang[3], a)
+                bend = np.where(on, ang[4], 0.0)
+                b_w = np.where(on, ang[5], b0)
                 est = lat.cost_estimate(np.where(on, 0.5 * path, d), a_w, b_w, dpsi) \
                     + bend / lat.w_turn
                 h = np.maximum(h, self.estimate * est)
@@ -835,11 +862,11 @@ class _Search:
 
     def keys(self, side, poses) -> list:
         """Closed-set keys (one int each) of the cells of poses (K, 3) of ``side``."""
-        r = self.cfg.resolution
-        kx = np.rint(poses[:, 0] / r[0]).astype(np.int64) + (1 << 20)
-        ky = np.rint(poses[:, 1] / r[1]).astype(np.int64) + (1 << 20)
-        kt = np.rint(wrap_angle(poses[:, 2]) / r[2]).astype(np.int64) + (1 << 8)
-        return ((((kx << 21) | ky) << 9 | kt) << 1 | (side == "left")).tolist()
+        q = np.array(poses, dtype=float)
+        q[:, 2] = wrap_angle(q[:, 2])
+        k = np.rint(q / self.cfg.resolution).astype(np.int64)
+        # bits: x + 2^20 (21), y + 2^20 (21), theta + 2^8 (9), side (1)
+        return (k @ _KEY_MULT + (_KEY_OFFSET + (side == "left"))).tolist()
 
     def expand(self, side_f, f, o, g):
         """The successors of (last placed f of side_f, other foot o) reached at cost g: their
@@ -865,7 +892,8 @@ class _Search:
             n = len(self.disks[mover])
             look = self.grid.lookup(Q[:(2 + n) * K + 2])
             cl_disks = look[2 * K + 2:, 2].reshape(n, K).min(axis=0)
-            ok = self.free(mover, poses, o, cen, look[:K, 2], look[2 * K + 1, 2], cl_disks)
+            ok = self.free(mover, poses, o, cen, look[:K, 2], look[2 * K + 1, 2], cl_disks,
+                           look[:K, 5])
             k = 0 if mover == "left" else 1
             hn = self.h(mid, yaw, c0, look[:K, k] + look[2 * K, 1 - k], look[K:2 * K])
         return poses, gn, hn, self.keys(mover, poses), ok
@@ -918,55 +946,68 @@ class _Search:
         return steps, cost
 
     def run(self, first):
+        """Weighted A* (f = g + ε·h). An expansion's successors are sorted by (f, h) once and
+        enter the open list one at a time: popping one pushes the next of its batch, so the pops
+        come in the order of pushing them all, without a heap entry (or a Python loop pass) for
+        the many that are never reached. A state's key closes at its first pop; an entry is
+        dropped when popped if its key is closed or a cheaper entry (g) of it has been found."""
         eps = self.cfg.heuristic_weight
-        nodes = []          # (side of f, f (3,), o (3,), parent index, g, closing steps)
-        openl = []
-        best = {}
+        nodes = []          # expanded: (side of f, f (3,), o (3,), parent index, g, closing steps)
+        batches = []        # successors of an expansion, by (f, h): side, poses, o, parent,
+        openl = []          # g, f, h, keys; open entries (f, h, tie, batch, position)
+        best = {}           # key -> least g of any entry
         tie = 0
         sides = [first] if first else ["left", "right"]
         for mover in sides:
             sup = other(mover)
             f = np.array([self.stance[sup].x, self.stance[sup].y, self.stance[sup].theta])
             o = np.array([self.stance[mover].x, self.stance[mover].y, self.stance[mover].theta])
-            nodes.append((sup, f, o, -1, 0.0, None))
             h0 = float(self.h_many(mover, o[None], f, self.cfg.costs["step"])[0])
-            heapq.heappush(openl, (eps * h0, h0, tie, len(nodes) - 1))
+            batches.append((sup, f[None], o, -1, [0.0], [eps * h0], [h0], self.keys(sup, f[None])))
+            heapq.heappush(openl, (eps * h0, h0, tie, len(batches) - 1, 0))
             tie += 1
         closed = set()
         expansions = 0
         while openl:
-            _, _, _, idx = heapq.heappop(openl)
-            side_f, f, o, parent, g, fin = nodes[idx]
-            if fin is not None:           # a goal node
-                return self._unwind(nodes, idx), g, expansions
-            k = self.keys(side_f, f[None])[0]
-            if k in closed:
+            _, _, _, b, pos = heapq.heappop(openl)
+            if b < 0:                     # a goal node
+                return self._unwind(nodes, pos), nodes[pos][4], expansions
+            side_f, poses, o, parent, gs, fs, hs, keys = batches[b]
+            if pos + 1 < len(fs):
+                heapq.heappush(openl, (fs[pos + 1], hs[pos + 1], tie, b, pos + 1))
+                tie += 1
+            k, g = keys[pos], gs[pos]
+            if k in closed or best.get(k, g) < g:
                 continue
             closed.add(k)
             expansions += 1
             if expansions > self.cfg.max_expansions:
                 break
+            f = poses[pos]
+            nodes.append((side_f, f, o, parent, g, None))
+            idx = len(nodes) - 1
             done = self.finish(side_f, f, o)
             if done is not None:
                 steps, c = done
                 nodes.append((side_f, f, o, idx, g + c, steps))
-                heapq.heappush(openl, (g + c, -1.0, tie, len(nodes) - 1))
+                heapq.heappush(openl, (g + c, -1.0, tie, -1, len(nodes) - 1))
                 tie += 1
-            mover = other(side_f)
-            poses, gn_all, hn, keys, ok = self.expand(side_f, f, o, g)
-            fn = (gn_all + eps * hn).tolist()
-            hl, gl = hn.tolist(), gn_all.tolist()
-            for j in np.flatnonzero(ok).tolist():
-                kn = keys[j]
-                if kn in closed:
-                    continue
-                gn = gl[j]
-                if best.get(kn, math.inf) <= gn:
-                    continue
-                best[kn] = gn
-                nodes.append((mover, poses[j], f, idx, gn, None))
-                heapq.heappush(openl, (fn[j], hl[j], tie, len(nodes) - 1))
-                tie += 1
+            poses, gn, hn, keys, ok = self.expand(side_f, f, o, g)
+            fn = gn + eps * hn
+            sel = np.flatnonzero(ok)
+            if len(sel) == 0:
+                continue
+            sel = sel[np.lexsort((hn[sel], fn[sel]))]
+            keys = [keys[j] for j in sel.tolist()]
+            gl = gn[sel].tolist()
+            for kn, gj in zip(keys, gl):
+                if best.get(kn, math.inf) > gj:
+                    best[kn] = gj
+            batches.append((other(side_f), poses[sel], f, idx, gl, fn[sel].tolist(),
+                            hn[sel].tolist(), keys))
+            heapq.heappush(openl, (float(fn[sel[0]]), float(hn[sel[0]]), tie,
+                                   len(batches) - 1, 0))
+            tie += 1
         raise PlannerError(f"no plan found within {expansions} expansions: the goal "
                            f"({self.goal_xy[0]:.3f}, {self.goal_xy[1]:.3f}) may be unreachable")
 
