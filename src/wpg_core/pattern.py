@@ -151,13 +151,16 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
                                                                          dtype=float)[:2])
     com = np.array([mid[0], mid[1], params.com_height])
     # The fixed point (every task met, the posture error orthogonal to the tasks' null space)
-    # does not depend on posture_gain, only the rate does (1 - gain per step: ~500 samples at
-    # 0.05): a PIK with gain 0.5 gets close first, then ``ik`` itself settles it.
-    # That first PIK also drops the joint-velocity bound: the settling is offline (the robot is
-    # put in the result before it walks), and with the bound most of its samples left the
-    # one-pass QP for the full cascade (~1 ms each, ~0.25 s per walk); the fixed point, where
-    # nothing moves, does not depend on it either.
-    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=0.5, velocity_dt=0.0),
+    # depends neither on posture_gain nor on the levels' damping, only the rate does: a first
+    # PIK gets close fast, then ``ik`` itself settles it (1 sample). That first PIK takes full
+    # posture steps (gain 1) without the Levenberg-Marquardt term: the head's posture error
+    # (~0.7 rad of yaw that the gaze holds) would put lambda ~ 0.5 on the whole posture level
+    # and slow it to ~0.5 per sample (13 samples instead of 45 to 1e-12).
+    # It also drops the joint-velocity bound: the settling is offline (the robot is put in the
+    # result before it walks), and with the bound most of its samples left the one-pass QP for
+    # the full cascade (~1 ms each, ~0.25 s per walk); the fixed point does not depend on it.
+    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=1.0, velocity_dt=0.0,
+                                                  adaptive_damping=False),
                          solver=ik.solver_name, posture=q0)
     q = q0
     for stage_ik in (fast, ik):
