@@ -129,11 +129,14 @@ class SelfCollision:
         self.update(data)
         return np.array([r.min_distance for r in self.geometry_data.distanceResults])
 
-    def _point_jacobian(self, data, joint: int, p: np.ndarray) -> np.ndarray:
-        """(3, nv) Jacobian of the world point p fixed to ``joint`` (eq. 3.8)."""
-        J = pin.getJointJacobian(self.model, data, joint, LWA)          # at the joint origin
-        r = p - data.oMi[joint].translation
-        return J[:3] - np.cross(r, J[3:].T).T                            # v + omega x r
+    def _normal_row(self, data, joint: int, p: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """n^T J_p (nv,) for the point p fixed to ``joint``: n^T (J_v - [r]x J_w) =
+        [n; r x n]^T J (eq. 3.8 projected on the normal, r = p - joint origin)."""
+        J = pin.getJointJacobian(self.model, data, joint, LWA)
+        (rx, ry, rz) = (p - data.oMi[joint].translation).tolist()
+        nx, ny, nz = n.tolist()
+        w = np.array([nx, ny, nz, ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx])
+        return w @ J
 
     def rows(self, data, compute: bool = True) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Eq. 3.9 rows (C, d) for pairs within d_i; (None, None) if none.
@@ -154,8 +157,7 @@ class SelfCollision:
                 continue
             p1, p2 = res.getNearestPoint1(), res.getNearestPoint2()
             n = -res.normal                          # coal: from O_1 to O_2; eq. 3.7: 2 -> 1
-            J_rel = (self._point_jacobian(data, self._joint[2 * k], p1)
-                     - self._point_jacobian(data, self._joint[2 * k + 1], p2))
-            C.append(-n @ J_rel)
+            C.append(self._normal_row(data, self._joint[2 * k + 1], p2, n)     # -n^T J_rel
+                     - self._normal_row(data, self._joint[2 * k], p1, n))
             d.append(self.xi * (dist - self.d_s) / (self.d_i - self.d_s))   # eq. 3.9
         return np.array(C), np.array(d)

@@ -52,7 +52,7 @@ def yaw_pitch(R: np.ndarray) -> tuple[float, float]:
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of (N, 2) points."""
-    pts = sorted(map(tuple, np.round(points, 12)))
+    pts = sorted(map(tuple, np.round(points, 12).tolist()))        # floats: fast arithmetic
     if len(pts) <= 2:
         return np.array(pts)
 
@@ -86,12 +86,15 @@ def support_polygon(nao: NaoModel, feet: dict[str, pin.SE3], contact_height: flo
             corners.append(local @ R[:2, :2].T + pose.translation[:2])  # flat-foot projection
     if not corners or len(corners) < min_feet:
         return np.zeros((0, 2)), np.zeros(0)
-    hull = convex_hull(np.vstack(corners))
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]])              # outward for CCW
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    h = np.einsum("ij,ij->i", normals, hull) - margin
-    return normals, h
+    hull = convex_hull(np.vstack(corners)).tolist()
+    normals, h = [], []
+    for (x0, y0), (x1, y1) in zip(hull, hull[1:] + hull[:1]):
+        nx, ny = y1 - y0, -(x1 - x0)                                   # outward for CCW
+        norm = math.sqrt(nx * nx + ny * ny)
+        nx, ny = nx / norm, ny / norm
+        normals.append((nx, ny))
+        h.append(nx * x0 + ny * y0 - margin)
+    return np.array(normals), np.array(h)
 
 
 @dataclass
