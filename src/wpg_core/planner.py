@@ -396,7 +396,7 @@ class _Lattice:
         # the mid-stance yaw's change a step: half the step's turn
         self.half_turn = {s: 0.5 * a[:, 2] for s, a in self.side_acts.items()}
         self.cost = self.cost_of(self.acts)
-        self.box = (self.acts.min(axis=0), self.acts.max(axis=0))
+        self.box = (self.acts.min(axis=0).tolist(), self.acts.max(axis=0).tolist())
         # a closing step lands within the box: how far (m, rad) from the support foot at most
         self.d_reach = math.hypot(*np.max(np.abs(np.array(self.box)), axis=0)[:2]) + 1e-9
         self.t_reach = float(np.max(np.abs(np.array(self.box))[:, 2])) + 1e-9
@@ -659,11 +659,12 @@ _KEY_OFFSET = (1 << 20 << 31) + (1 << 20 << 10) + (1 << 8 << 1)
 
 
 def _abs_wrap(x):
-    """|wrap_angle(x)| of an array, in place (x is overwritten and returned)."""
-    x += math.pi
-    np.remainder(x, 2.0 * math.pi, out=x)
-    x -= math.pi
-    return np.abs(x, out=x)
+    """|wrap_angle(x)| of an array: |x − 2π·round(x / 2π)|."""
+    y = x * (0.5 / math.pi)
+    np.rint(y, out=y)
+    y *= -2.0 * math.pi
+    y += x
+    return np.abs(y, out=y)
 
 
 def _rot(theta, v):
@@ -715,6 +716,15 @@ class _Search:
                                    cfg.grid_resolution, cfg.grid_pad, _ARRIVAL)
             self.ob_c = np.array([o.center for o in self.obstacles])
             self.ob_r = np.array([o.bound for o in self.obstacles])
+            # the goal soles' grid clearances (every closing step lands there)
+            self.goal_clear = {}
+            for side, g in self.goal_feet.items():
+                pose = np.array([[g.x, g.y, g.theta]])
+                n = len(self.disks[side])
+                look = self.grid.lookup(np.vstack([self.goal_centre[side][None],
+                                                   self._disk_centres(side, pose).reshape(-1, 2)]))
+                self.goal_clear[side] = dict(cen=self.goal_centre[side][None], cl=look[:1, 2],
+                                             cl_hi=look[:1, 5], cl_disks=look[1:, 2].min()[None])
 
     def _centres(self, side, poses):
         return poses[:, :2] + _rot(poses[:, 2], self.centre[side])
@@ -737,6 +747,16 @@ class _Search:
                                          np.zeros((1, 2)), disks, acts[:, :2]])
 
     # -- collision
+    def free_goal(self, side, old) -> bool:
+        """:meth:`free` of the goal sole of ``side``, reached from its pose ``old`` (3,)."""
+        g = self.goal_feet[side]
+        pose = np.array([[g.x, g.y, g.theta]])
+        if self.grid is None:
+            return True
+        cen_old = self._centres(side, np.asarray(old, float)[None])
+        return bool(self.free(side, pose, old, cl_old=self.grid.lookup(cen_old)[0, 2],
+                              **self.goal_clear[side])[0])
+
     def free(self, side, poses, old, cen=None, cl=None, cl_old=None, cl_disks=None,
              cl_hi=None) -> np.ndarray:
         """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
@@ -901,26 +921,28 @@ class _Search:
     # -- finishing
     def _within_box(self, support: Footstep, foot: Footstep):
         """foot's pose in support's frame (left-swing convention) if within the lattice's box."""
-        rel = support.to_local(foot.position)
-        t = float(wrap_angle(foot.theta - support.theta))
-        if foot.side == "right":
-            rel, t = rel * np.array([1.0, -1.0]), -t
+        dx, dy = foot.x - support.x, foot.y - support.y
+        c, s = math.cos(support.theta), math.sin(support.theta)
+        sgn = 1.0 if foot.side == "left" else -1.0
+        r = (c * dx + s * dy, sgn * (c * dy - s * dx),
+             sgn * math.remainder(foot.theta - support.theta, 2.0 * math.pi))
         lo, hi = self.lat.box
-        r = np.r_[rel, t]
-        return r if bool(np.all(r >= lo - 1e-9) and np.all(r <= hi + 1e-9)) else None
+        if all(lo[i] - 1e-9 <= r[i] <= hi[i] + 1e-9 for i in range(3)):
+            return np.array(r)
+        return None
 
     def finish(self, side_f, f, o):
         """Steps that close the feet at the goal from (last placed f of side_f, other o), or None."""
         so = other(side_f)
         Go, Gf = self.goal_feet[so], self.goal_feet[side_f]
         # cheap test first: the other foot's goal within one step of f
+        turn = lambda a, b: abs(math.remainder(a - b, 2.0 * math.pi))  # noqa: E731
         if (math.hypot(Go.x - f[0], Go.y - f[1]) > self.lat.d_reach
-                or abs(float(wrap_angle(Go.theta - f[2]))) > self.lat.t_reach):
+                or turn(Go.theta, f[2]) > self.lat.t_reach):
             return None
         F = Footstep(side_f, *map(float, f))
-        moved = abs(o[0] - Go.x) + abs(o[1] - Go.y) + abs(float(wrap_angle(o[2] - Go.theta)))
-        done_f = (abs(F.x - Gf.x) + abs(F.y - Gf.y)
-                  + abs(float(wrap_angle(F.theta - Gf.theta)))) < 1e-9
+        moved = abs(o[0] - Go.x) + abs(o[1] - Go.y) + turn(o[2], Go.theta)
+        done_f = abs(F.x - Gf.x) + abs(F.y - Gf.y) + turn(F.theta, Gf.theta) < 1e-9
         if moved < 1e-9 and done_f:
             return [], 0.0
         rel = self._within_box(F, Go)
@@ -931,14 +953,14 @@ class _Search:
         except FootstepError:
             return None
         go = np.array([Go.x, Go.y, Go.theta])
-        if not self.free(so, go[None], o)[0]:
+        if not self.free_goal(so, o):
             return None
         steps = [Go]
         cost = float(self.lat.cost_of(rel[None])[0]
                      + self.step_cost_head(f[:2], f[2], go[:2], go[2]))
         if not done_f:
             gf = np.array([Gf.x, Gf.y, Gf.theta])
-            if not self.free(side_f, gf[None], f)[0]:
+            if not self.free_goal(side_f, f):
                 return None
             steps.append(Gf)
             cost += float(self.lat.cost_of(np.array([[0.0, self.cfg.separation, 0.0]]))[0]
