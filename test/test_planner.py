@@ -282,3 +282,91 @@ def test_point_distance_to_obstacles_by_hand_and_as_a_degenerate_segment():
         seg = np.repeat(p[:, None, :], 2, axis=1)
         np.testing.assert_allclose(_poly_distance(p[:, None, :], obs),
                                    _poly_distance(seg, obs), atol=1e-12)
+
+
+def _random_obstacles(rng, n=4):
+    out = []
+    for _ in range(n):
+        c = rng.uniform([0.0, -0.5], [1.0, 0.5])
+        r = rng.uniform(0.05, 0.15)
+        if rng.random() < 0.5:
+            out.append(circle(c, r))
+        else:
+            a = rng.uniform(0, 2 * math.pi) + np.array([0.0, 2.1, 4.2])
+            out.append(polygon(c + r * np.column_stack([np.cos(a), np.sin(a)])))
+    return out
+
+
+def test_floor_grid_clearance_brackets_the_exact_distance_and_open_floor_distance_is_a_bound():
+    """The grid's clearance bounds (nearest cell ∓ half a cell diagonal) hold the exact distance
+    from a point to the nearest obstacle (independent geometry above); on open floor its path
+    distance is at most the straight line (the shortest way there)."""
+    from wpg_core.planner import _ARRIVAL, _FloorGrid
+
+    rng = np.random.default_rng(11)
+    obs = _random_obstacles(rng)
+    goals = [np.array([1.5, 0.1]), np.array([1.5, 0.0])]
+    grid = _FloorGrid([np.zeros(2)] + goals, obs, 0.06, goals, 0.04, 0.8, _ARRIVAL)
+    pts = rng.uniform([-1.2, -1.5], [2.6, 1.5], size=(400, 2))   # some off the grid
+    look = grid.lookup(pts)
+    for p, row in zip(pts, look):
+        exact = min(_dist([p, p], _obs_dict(o)) for o in obs)
+        assert row[2] - 1e-12 <= max(exact, 0.0) <= row[5] + 1e-12, (p, row[2], exact, row[5])
+    # open floor: one small obstacle far behind the robot
+    far = [circle((-0.6, 0.0), 0.05)]
+    grid = _FloorGrid([np.zeros(2)] + goals, far, 0.06, goals, 0.04, 0.8, _ARRIVAL)
+    pts = rng.uniform([0.0, -0.6], [2.3, 0.6], size=(300, 2))
+    look = grid.lookup(pts)
+    for k, g in enumerate(goals):
+        assert np.all(look[:, k] <= np.hypot(*(pts - g).T) + 1e-12)
+
+
+def test_grid_shortcuts_of_the_obstacle_test_agree_with_exact_geometry(params, nao, cfg):
+    """Every successor the search keeps or drops (grid clearance shortcuts, exact test for the
+    rest) is kept exactly when its landing sole is ≥ margin and its swing sweep ≥ half the sole
+    width + margin from every obstacle (independent geometry above)."""
+    from wpg_core.footsteps import Footstep, other
+    from wpg_core.planner import _lattice, _Search
+
+    rng = np.random.default_rng(5)
+    half = 0.5 * (nao.sole.inner + nao.sole.outer)
+    lat = _lattice(cfg, nao, params.com_height)
+    checked = kept = 0
+    for _ in range(12):
+        obs = _random_obstacles(rng, 5)
+        search = _Search(initial_stance(), np.array([1.5, 0.05]), 0.0, params, nao, cfg, obs,
+                         None)
+        od = [_obs_dict(o) for o in obs]
+        for _ in range(6):
+            side_f = "left" if rng.random() < 0.5 else "right"
+            f = np.r_[rng.uniform([0.0, -0.5], [1.0, 0.5]), rng.uniform(-math.pi, math.pi)]
+            # the swing foot's previous pose: a lattice step behind the support foot
+            act = lat.side_acts[other(side_f)][rng.integers(len(lat.acts))]
+            c, s = math.cos(f[2]), math.sin(f[2])
+            o = np.array([f[0] + c * -act[0] - s * act[1], f[1] + s * -act[0] + c * act[1],
+                          f[2] - act[2]])
+            poses, _, _, _, ok = search.expand(side_f, f, o, 0.0)
+            mover = other(side_f)
+            corners = nao.sole.corners(mover)
+            centre = corners.mean(axis=0)
+            old = Footstep(mover, *o)
+            for pose, k in zip(poses, ok):
+                foot = Footstep(mover, *pose)
+                sole = list(foot.to_world(corners))
+                sweep = [old.to_world(centre), foot.to_world(centre)]
+                gaps = [min(_dist(sole, d) for d in od) - cfg.margin,
+                        min(_dist(sweep, d) for d in od) - half - cfg.margin]
+                if min(abs(g) for g in gaps) < 1e-7:
+                    continue          # on the boundary: rounding decides
+                assert bool(k) == (min(gaps) > 0.0), (pose, gaps, k)
+                checked += 1
+                kept += bool(k)
+    assert 0 < kept < checked        # both outcomes were exercised
+
+
+def test_abs_wrap_is_the_distance_to_the_nearest_full_turn():
+    from wpg_core.planner import _abs_wrap
+
+    x = np.random.default_rng(2).uniform(-20.0, 20.0, size=(3, 50))
+    want = np.array([[abs(math.remainder(v, 2.0 * math.pi)) for v in row] for row in x])
+    np.testing.assert_allclose(_abs_wrap(x.copy()), want, atol=1e-12)
