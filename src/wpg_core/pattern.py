@@ -245,8 +245,12 @@ class PatternGenerator:
         first = preview_batch(self.gains, zmp_ext, state0,
                               rest_error_sum(self.gains, zmp_ref[0]))
 
+        qp_solves = getattr(self.ik.solver, "qp_solves", 0)
         q0 = start_configuration(self.nao, self.ik, p, {s: feet[s][0] for s in SIDES},
                                  landmark)
+        # the settling solved no QP: it used no solver state, so a fresh PIK settles to the
+        # same stance bit for bit (stage 2 below reuses it)
+        stance_is_stateless = getattr(self.ik.solver, "qp_solves", 0) == qp_solves
         result = WalkResult(timeline=timeline, landmark=landmark, times=times, zmp_ref=zmp_ref,
                             zmp_pc=first.zmp[:n], feet=feet, support=support,
                             phase=phase_kinds(timeline))
@@ -273,8 +277,12 @@ class PatternGenerator:
             # their previous solution, so each stage starts from the same solver state (as the
             # two pik_solver nodes do) and not from where stage 1 left it
             ik2 = PrioritizedIK(self.nao, p.ik, solver=self.ik.solver_name)
-            q0_2 = start_configuration(self.nao, ik2, p, {s: feet[s][0] for s in SIDES},
-                                       landmark)
+            if stance_is_stateless:
+                ik2.set_posture(self.ik.stack.q_ref)     # what start_configuration sets
+                q0_2 = q0
+            else:
+                q0_2 = start_configuration(self.nao, ik2, p, {s: feet[s][0] for s in SIDES},
+                                           landmark)
             # The stage-2 CoM already moves (by < 1 mm) during the N_L samples before sample 0,
             # where stage 2 previews the walk's first corrections: the PIK tracks it there too,
             # standing on the first soles (support 'right', as wpg_core.online stands), exactly

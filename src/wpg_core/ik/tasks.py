@@ -269,7 +269,10 @@ class TaskStack:
         if self._box is None:
             lo, hi = self.bounds
             joints = self.q[7:]
-            self._box = ((lo - joints) / self._gain, (hi - joints) / self._gain)
+            if self._gain == 1.0:                       # (x / 1.0 == x: the same numbers)
+                self._box = (lo - joints, hi - joints)
+            else:
+                self._box = ((lo - joints) / self._gain, (hi - joints) / self._gain)
         return self._box
 
     @property
