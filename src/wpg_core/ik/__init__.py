@@ -190,7 +190,7 @@ class PrioritizedIK:
                     break
             prev_sq = stack._sq
             x = self.solver.step(stack)
-            if not np.isfinite(x).all():
+            if np.count_nonzero(np.isfinite(x)) != len(x):
                 converged = False
                 break
             if coupled:                       # level 0, to the last bit: same rate, same angle

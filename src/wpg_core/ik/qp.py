@@ -284,11 +284,15 @@ class CascadeQPSolver:
         X = self._X
         lo, hi = stack.box
         J = self._X_joints
-        if not ((J >= lo[:, None] - FEAS_TOL).all() and (J <= hi[:, None] + FEAS_TOL).all()):
+        n = J.size                       # (count_nonzero == size: .all() without its wrapper)
+        if (np.count_nonzero(J >= lo[:, None] - FEAS_TOL) != n
+                or np.count_nonzero(J <= hi[:, None] + FEAS_TOL) != n):
             return None
-        if C_bal is not None and not (C_bal @ X <= d_bal[:, None] + FEAS_TOL).all():
+        if C_bal is not None and (np.count_nonzero(C_bal @ X <= d_bal[:, None] + FEAS_TOL)
+                                  != len(d_bal) * X.shape[1]):
             return None
-        if C_col is not None and not (C_col @ self._X_below <= d_col[:, None] + FEAS_TOL).all():
+        if C_col is not None and (np.count_nonzero(C_col @ self._X_below <= d_col[:, None]
+                                                   + FEAS_TOL) != len(d_col) * (X.shape[1] - 1)):
             return None
         return x.copy()
 

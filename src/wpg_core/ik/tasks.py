@@ -153,7 +153,7 @@ class TaskStack:
         self.targets = None
         self._polygon_key = None
         self.bounds = (nao.lower, nao.upper)
-        self._q_kin = None
+        self._q_kin = None                         # q of the last kinematics, as bytes
         self._J, self._pose = {}, {}
         self._E = np.zeros((2, 3))                 # E^-1[:2] of the head, eq. 3.19
         self._E[0, 2] = 1.0
@@ -209,7 +209,7 @@ class TaskStack:
         The kinematics are reused when ``q`` is the configuration of the previous call (the
         warm start of a sample is the last configuration evaluated in the sample before).
         """
-        if self._q_kin is None or (q != self._q_kin).any():
+        if q.tobytes() != self._q_kin:
             self._kinematics(q)
         A, e = self.A, self.e
         A[3:9] = self._J[self.targets.support_side]                   # feet in priority order
@@ -260,7 +260,7 @@ class TaskStack:
         np.dot(E, pin.getFrameJacobian(model, data, self.fid_head, LWA)[3:], out=A[15:17])
         if self.collision is not None:
             self.min_distance = self.collision.update(data)            # all pairs, coal
-        self._q_kin = q.copy()
+        self._q_kin = q.tobytes()
 
     @property
     def box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -284,7 +284,7 @@ class TaskStack:
     def frame_translation(self, q: np.ndarray, fid: int) -> np.ndarray:
         """World position of frame ``fid`` at ``q``: from the last kinematics if they were at
         ``q`` (the previous sample's solution, always, along a walk), else by FK."""
-        if self._q_kin is None or (q != self._q_kin).any():
+        if q.tobytes() != self._q_kin:
             data = self.model.createData() if not hasattr(self, "_fk_data") else self._fk_data
             self._fk_data = data
             pin.framesForwardKinematics(self.model, data, q)
@@ -315,7 +315,7 @@ class TaskStack:
         tol2 = self._tol2_scaled.get(scale)
         if tol2 is None:
             tol2 = self._tol2_scaled[scale] = (scale * scale) * self._tol2
-        return bool((self._sq <= tol2).all())
+        return np.count_nonzero(self._sq <= tol2) == len(tol2)
 
     @property
     def errors(self) -> dict[str, float]:
