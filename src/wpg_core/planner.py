@@ -758,13 +758,13 @@ class _Search:
                               **self.goal_clear[side])[0])
 
     def free(self, side, poses, old, cen=None, cl=None, cl_old=None, cl_disks=None,
-             cl_hi=None) -> np.ndarray:
+             cl_hi=None, cen_old=None) -> np.ndarray:
         """poses (K, 3) landing soles of ``side``, old (3,) its previous pose: free of obstacles
         (every landing sole ≥ margin, the centre's sweep ≥ half width + margin). The grid's
         clearance passes the clearly free ones and fails the clearly blocked ones; the rest get
         the exact distance. ``cen``: the poses' sole centres; ``cl``, ``cl_old``, ``cl_disks``,
         ``cl_hi``: the grid's clearance at them, at the old centre, the least over each sole's
-        disks and the upper bound at them, if known.
+        disks and the upper bound at them, ``cen_old`` the old centre, if known.
 
         The grid test: clearance c is 1-Lipschitz, so along a sweep of length L between centres
         of clearance c0, c1 it is ≥ max(c0 − t, c1 − (L − t)) ≥ (c0 + c1 − L) / 2; a sole lies
@@ -777,7 +777,8 @@ class _Search:
         m = self.cfg.margin
         if cen is None:
             cen = self._centres(side, poses)
-        cen_old = self._centres(side, np.asarray(old, float)[None])[0]
+        if cen_old is None:
+            cen_old = self._centres(side, np.asarray(old, float)[None])[0]
         if cl is None:
             n = len(self.disks[side])
             look = self.grid.lookup(np.vstack([cen, cen_old[None],
@@ -848,9 +849,9 @@ class _Search:
         ``path``, the grid distances of both sole centres, and ``look_mid``, the grid rows at
         the mid-stance points."""
         lat = self.lat
-        dx, dy = self.goal_xy[0] - mid[:, 0], self.goal_xy[1] - mid[:, 1]
-        d = np.hypot(dx, dy)
-        bearing = np.arctan2(dy, dx)
+        dxy = self.goal_xy - mid
+        d = np.hypot(dxy[:, 0], dxy[:, 1])
+        bearing = np.arctan2(dxy[:, 1], dxy[:, 0])
         way_too = path is not None and self.estimate > 0.0
         ang = np.empty((6 if way_too else 3, len(d)))     # the angles, wrapped at once
         np.subtract(bearing, yaw, out=ang[0])
@@ -898,7 +899,9 @@ class _Search:
         cf, sf = math.cos(f[2]), math.sin(f[2])
         Q = self.tab[mover] @ np.array([[cf, sf], [-sf, cf]]) + f[:2]
         cen, mid = Q[:K], Q[K:2 * K]
-        poses = np.column_stack([Q[-K:], f[2] + self.lat.side_acts[mover][:, 2]])
+        poses = np.empty((K, 3))
+        poses[:, :2] = Q[-K:]
+        np.add(f[2], self.lat.side_acts[mover][:, 2], out=poses[:, 2])
         yaw = f[2] + self.lat.half_turn[mover]
         c0 = self.lat.cost
         gn = g + c0 + self.head_cost(mid, yaw)
@@ -913,7 +916,7 @@ class _Search:
             look = self.grid.lookup(Q[:(2 + n) * K + 2])
             cl_disks = look[2 * K + 2:, 2].reshape(n, K).min(axis=0)
             ok = self.free(mover, poses, o, cen, look[:K, 2], look[2 * K + 1, 2], cl_disks,
-                           look[:K, 5])
+                           look[:K, 5], Q[2 * K + 1])
             k = 0 if mover == "left" else 1
             hn = self.h(mid, yaw, c0, look[:K, k] + look[2 * K, 1 - k], look[K:2 * K])
         return poses, gn, hn, self.keys(mover, poses), ok
@@ -1016,10 +1019,10 @@ class _Search:
                 tie += 1
             poses, gn, hn, keys, ok = self.expand(side_f, f, o, g)
             fn = gn + eps * hn
-            sel = np.flatnonzero(ok)
-            if len(sel) == 0:
+            n_ok = int(np.count_nonzero(ok))
+            if n_ok == 0:
                 continue
-            sel = sel[np.lexsort((hn[sel], fn[sel]))]
+            sel = np.lexsort((hn, fn, ~ok))[:n_ok]      # the free ones, by (f, h)
             keys = [keys[j] for j in sel.tolist()]
             gl = gn[sel].tolist()
             for kn, gj in zip(keys, gl):
