@@ -158,6 +158,8 @@ class TaskStack:
         self._E = np.zeros((2, 3))                 # E^-1[:2] of the head, eq. 3.19
         self._E[0, 2] = 1.0
         self._e2 = np.zeros(N_TASK_ROWS)
+        self._kin_pass = 0                         # count of kinematics passes
+        self._log = {}                             # side -> ((pass, R_des bytes), log3 error)
         self._box = None
         self.min_distance = np.inf
         self.polygon = (np.zeros((0, 2)), np.zeros(0))
@@ -219,7 +221,11 @@ class TaskStack:
                                           (9, self.floating_side, self._des[2])):
             p, R = self._pose[side]
             np.subtract(p_des, p, out=e[row:row + 3])                  # eq. 3.2, position
-            e[row + 3:row + 6] = pin.log3(R_des @ R.T)                 # orientation (SO(3) log)
+            key = (self._kin_pass, R_des.tobytes())    # same R and R_des: the same log
+            cached = self._log.get(side)
+            if cached is None or cached[0] != key:
+                cached = self._log[side] = (key, pin.log3(R_des @ R.T))   # orientation, SO(3) log
+            e[row + 3:row + 6] = cached[1]
         psi, theta = self._head
         gaze = self.targets.gaze
         e[15] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
@@ -239,6 +245,7 @@ class TaskStack:
         """One pass of pinocchio at ``q``: FK + joint Jacobians, the 3 frames, CoM and its
         Jacobian, the head's yaw/pitch rows and the collision distances."""
         model, data, A = self.model, self.data, self.A
+        self._kin_pass += 1
         pin.computeJointJacobians(model, data, q)                      # FK + joint Jacobians
         pin.updateFramePlacements(model, data)
         A[0:3] = pin.jacobianCenterOfMass(model, data, False)          # eq. 3.13
