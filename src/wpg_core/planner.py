@@ -802,16 +802,36 @@ class _Search:
 
     def exact_free(self, side, poses, cen_old, which, cen=None) -> np.ndarray:
         """The exact test of :meth:`free` against obstacles ``which`` (indices); ``cen``: the
-        poses' sole centres if already known."""
+        poses' sole centres if already known. A circle: its centre's distance to the sole
+        rectangle (in the sole frame) and to the sweep segment, less the radius; a polygon:
+        :func:`_poly_distance`."""
         m = self.cfg.margin
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)       # (k, 2, 2)
-        poly = np.einsum("kij,mj->kmi", R, self.corners[side]) + poses[:, None, :2]
-        seg = np.stack([np.broadcast_to(cen_old, (len(poses), 2)),
-                        self._centres(side, poses) if cen is None else cen], axis=1)
+        if cen is None:
+            cen = self._centres(side, poses)
+        ab = cen - cen_old                                  # the sweeps
+        ab2 = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-300)
+        (x0, y0), (x1, y1) = self.corners[side].min(axis=0), self.corners[side].max(axis=0)
         ok = np.ones(len(poses), dtype=bool)
+        poly = seg = None
         for n in which:
             o = self.obstacles[n]
+            if o.kind == "circle":
+                q = o.vertices[0]
+                dx, dy = q[0] - poses[:, 0], q[1] - poses[:, 1]
+                u, v = c * dx + s * dy, c * dy - s * dx       # the centre in the sole frame
+                ex = np.maximum(np.maximum(x0 - u, u - x1), 0.0)
+                ey = np.maximum(np.maximum(y0 - v, v - y1), 0.0)
+                ok &= np.hypot(ex, ey) - o.radius >= m
+                w = q - cen_old
+                t = np.clip((ab @ w) / ab2, 0.0, 1.0)
+                ok &= (np.hypot(w[0] - t * ab[:, 0], w[1] - t * ab[:, 1]) - o.radius
+                       >= self.half_width + m)
+                continue
+            if poly is None:
+                R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)   # (k, 2, 2)
+                poly = np.einsum("kij,mj->kmi", R, self.corners[side]) + poses[:, None, :2]
+                seg = np.stack([np.broadcast_to(cen_old, (len(poses), 2)), cen], axis=1)
             ok &= _poly_distance(poly, o) >= m
             ok &= _poly_distance(seg, o) >= self.half_width + m
         return ok
