@@ -247,15 +247,14 @@ class TaskStack:
         model, data, A = self.model, self.data, self.A
         self._kin_pass += 1
         pin.computeJointJacobians(model, data, q)                      # FK + joint Jacobians
-        pin.updateFramePlacements(model, data)
         A[0:3] = pin.jacobianCenterOfMass(model, data, False)          # eq. 3.13
         self._com = data.com[0]
-        oMf = data.oMf
-        for side, fid in self.fid.items():
-            self._J[side] = pin.getFrameJacobian(model, data, fid, LWA)
-            M = oMf[fid]
+        for side, fid in self.fid.items():                             # the 3 task frames only
+            M = pin.updateFramePlacement(model, data, fid)
             self._pose[side] = (M.translation, M.rotation)
-        (r11, _, _), (r21, _, _), (r31, r32, r33) = oMf[self.fid_head].rotation.tolist()
+            self._J[side] = pin.getFrameJacobian(model, data, fid, LWA)
+        M = pin.updateFramePlacement(model, data, self.fid_head)
+        (r11, _, _), (r21, _, _), (r31, r32, r33) = M.rotation.tolist()
         psi = math.atan2(r21, r11)
         theta = math.atan2(-r31, math.hypot(r32, r33))
         self._head = (psi, theta)
@@ -296,7 +295,7 @@ class TaskStack:
             self._fk_data = data
             pin.framesForwardKinematics(self.model, data, q)
             return data.oMf[fid].translation.copy()
-        return self.data.oMf[fid].translation.copy()
+        return pin.updateFramePlacement(self.model, self.data, fid).translation.copy()
 
     @property
     def levels(self) -> list[Level]:
