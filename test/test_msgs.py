@@ -7,12 +7,13 @@ import pinocchio as pin
 import pytest
 import yaml
 from builtin_interfaces.msg import Time
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from wpg_core.model import JOINT_NAMES as MODEL_JOINT_NAMES
 from wpg_msgs_py import qos, schemas, topics
-from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state, point_from_msg,
-                                 point_stamped, pose_array_from_soles, pose_stamped_from_se3,
+from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state, joint_state_cdr,
+                                 point_from_msg, point_stamped, pose_array_from_soles, pose_stamped_from_se3,
                                  pose_stamped_from_xytheta, se3_from_pose, soles_from_pose_array,
                                  time_from_ns, time_from_sec, time_to_ns, to_time,
                                  xytheta_from_pose)
@@ -124,10 +125,26 @@ def test_joint_state_round_trip_and_reorder(rng):
     (lambda n, p: (n[:-1] + [n[0]], p), "'RHipYawPitch' is repeated"),
     (lambda n, p: (n, p[:-1]), "21 values for 22 names"),
 ])
-def test_joint_state_rejections(mutate, message):
+@pytest.mark.parametrize("wire", [False, True], ids=["message", "cdr bytes"])
+def test_joint_state_rejections(mutate, message, wire):
     names, pos = mutate(list(JOINT_NAMES), [0.0] * 22)
+    msg = JointState(name=names, position=pos)
     with pytest.raises(ValueError, match=message):
-        joint_positions(JointState(name=names, position=pos))
+        joint_positions(serialize_message(msg) if wire else msg)
+
+
+def test_joint_state_cdr_round_trip_and_reorder(rng):
+    q = rng.uniform(-1, 1, size=22)
+    data = joint_state_cdr(q, 10_000_000, velocities=2 * q)
+    back = deserialize_message(data, JointState)
+    assert list(back.name) == list(JOINT_NAMES) and back.header.stamp.nanosec == 10_000_000
+    np.testing.assert_array_equal(back.velocity, 2 * q)
+    np.testing.assert_array_equal(joint_positions(data), q)
+    perm = rng.permutation(22)
+    shuffled = JointState(name=[JOINT_NAMES[i] for i in perm], position=q[perm].tolist())
+    np.testing.assert_array_equal(joint_positions(serialize_message(shuffled)), q)
+    with pytest.raises(ValueError, match=r"JointState.position\[4\] is nan"):
+        joint_state_cdr(np.where(np.arange(22) == 4, np.nan, q), 0)
 
 
 def test_joint_state_builder_rejects_nan():

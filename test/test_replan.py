@@ -17,20 +17,32 @@ FIRST_GOAL = (0.60, 0.0, 0.0)
 NEW_GOAL = (0.80, 0.20, 0.3)
 NEW_LANDMARK = (1.5, -0.5, 0.5)
 
-# A child process publishes the new goal on /goal_pose (the launcher's env: same DDS domain).
+# A child process publishes the new goal on /goal_pose (the launcher's env: same DDS domain),
+# started when the walk starts; it sends the goal and the landmark CHANGE_AFTER seconds of
+# simulated time into the plan (stamps of /joint_states against the plan's start stamp), so the
+# change lands at the same point of the walk however fast the suite or the child start up.
+CHANGE_AFTER = 3.0
 PUBLISH_GOAL = textwrap.dedent(f"""
     import time, rclpy
-    from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
-    from wpg_msgs_py.topics import GOAL_POSE, LANDMARK
+    from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta, time_to_ns
+    from wpg_msgs_py.topics import FOOTSTEPS, GOAL_POSE, JOINT_STATES, LANDMARK
     rclpy.init()
     node = rclpy.create_node("replan_goal")
     pub = node.create_publisher(GOAL_POSE.type, GOAL_POSE.name, GOAL_POSE.qos)
     lm = node.create_publisher(LANDMARK.type, LANDMARK.name, LANDMARK.qos)  # latched
+    seen = {{}}
+    node.create_subscription(FOOTSTEPS.type, FOOTSTEPS.name,
+                             lambda m: seen.setdefault("start", time_to_ns(m.header.stamp)),
+                             FOOTSTEPS.qos)
+    node.create_subscription(JOINT_STATES.type, JOINT_STATES.name,
+                             lambda m: seen.__setitem__("now", time_to_ns(m.header.stamp)),
+                             JOINT_STATES.qos)
     deadline = time.monotonic() + 20.0
     # the planner and the recorder (reliable, volatile: a message before matching is lost)
     while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(0.5)        # let the subscribers match us too
+        rclpy.spin_once(node, timeout_sec=0.05)
+    while not ("start" in seen and seen.get("now", 0) >= seen["start"] + {CHANGE_AFTER!r} * 1e9):
+        rclpy.spin_once(node, timeout_sec=0.05)
     pub.publish(pose_stamped_from_xytheta(*{NEW_GOAL!r}))
     lm.publish(point_stamped({NEW_LANDMARK!r}))
     while True:            # stay alive: the launcher treats an exited child as a fault
@@ -45,7 +57,7 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
         procs.start("replan_goal", [sys.executable, "-c", PUBLISH_GOAL])
 
     run_suite(tmp_path, goal=FIRST_GOAL, quiet=True, on_walking=send_new_goal,
-              on_walking_sample=300)
+              on_walking_sample=0)
     data, plan, start, landmark = recorded_walk(tmp_path / "run.mcap")
 
     # two plans with the same start: the replan kept the walked prefix and changed the rest

@@ -17,7 +17,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseArray, PoseStamped, Quaternion
 from sensor_msgs.msg import JointState
 
+from . import cdr
 from .topics import FRAME_WORLD
+
+#: what a ``raw=True`` subscription hands its callback
+RAW = (bytes, bytearray, memoryview)
 
 #: The 22 joints in the contract's order (same tuple as ``wpg_core.model.JOINT_NAMES``).
 JOINT_NAMES: tuple[str, ...] = (
@@ -98,10 +102,23 @@ def point_stamped(p, stamp=0.0, frame_id: str = FRAME_WORLD) -> PointStamped:
     return msg
 
 
+def point_stamped_cdr(p, stamp_ns: int, frame_id: str = FRAME_WORLD) -> bytes:
+    """:func:`point_stamped` serialized (CDR bytes for ``Publisher.publish``, wpg_msgs_py.cdr)."""
+    return cdr.point_stamped(stamp_ns, frame_id, _finite_vector(p, 3, "point"))
+
+
 def point_from_msg(msg: PointStamped | Point) -> np.ndarray:
     """(3,) array of a PointStamped or Point (checked finite)."""
     p = msg.point if isinstance(msg, PointStamped) else msg
     return _finite_vector([p.x, p.y, p.z], 3, "point")
+
+
+def stamped_point(msg: PointStamped | bytes) -> tuple[int, np.ndarray]:
+    """(stamp ns, point (3,), checked finite) of a PointStamped or its CDR bytes (raw=True)."""
+    if isinstance(msg, RAW):
+        stamp, _frame, p = cdr.point_stamped_from(msg)
+        return stamp, _finite_vector(p, 3, "point")
+    return time_to_ns(msg.header.stamp), point_from_msg(msg)
 
 
 # --------------------------------------------------------------------------- poses
@@ -222,15 +239,36 @@ def joint_state(positions, stamp=0.0, names: Sequence[str] = JOINT_NAMES,
     return msg
 
 
-def joint_positions(msg: JointState, names: Sequence[str] = JOINT_NAMES) -> np.ndarray:
-    """Positions of ``msg`` reordered into ``names`` order (default: the contract's order).
+def joint_state_cdr(positions, stamp_ns: int, names: Sequence[str] = JOINT_NAMES,
+                    velocities=None, frame_id: str = "") -> bytes:
+    """:func:`joint_state` serialized (CDR bytes for ``Publisher.publish``, wpg_msgs_py.cdr)."""
+    names = tuple(names)
+    pos = _finite_vector(positions, len(names), "JointState.position")
+    vel = (() if velocities is None
+           else _finite_vector(velocities, len(names), "JointState.velocity"))
+    return cdr.joint_state(stamp_ns, names, pos, vel, (), frame_id)
+
+
+def joint_positions(msg: JointState | bytes, names: Sequence[str] = JOINT_NAMES) -> np.ndarray:
+    """Positions of ``msg`` (a JointState or its CDR bytes) reordered into ``names`` order
+    (default: the contract's order).
 
     Every name in ``names`` must be present exactly once, no other name may appear, the
     position array must be as long as the name array, and every position must be finite.
     """
+    if isinstance(msg, RAW):
+        _stamp, _frame, got, pos, _v, _e = cdr.joint_state_from(msg, tuple(names))
+    else:
+        got, pos = list(msg.name), np.asarray(msg.position, dtype=float)
+    names = tuple(names)
+    if tuple(got) == names and len(pos) == len(names):      # the usual case: our own order
+        bad = np.flatnonzero(~np.isfinite(pos))
+        if bad.size:
+            k = int(bad[0])
+            raise ValueError(f"JointState.position[{k}] ({names[k]}) is {pos[k]} "
+                             "(must be finite)")
+        return np.array(pos, dtype=float)
     index = {n: i for i, n in enumerate(names)}
-    got = list(msg.name)
-    pos = np.asarray(msg.position, dtype=float)
     if len(pos) != len(got):
         raise ValueError(f"JointState.position has {len(pos)} values for {len(got)} names")
     seen: dict[str, int] = {}

@@ -19,12 +19,12 @@ import math
 import numpy as np
 
 from wpg_core.footsteps import wrap_angle
-from wpg_msgs_py.convert import point_stamped
+from wpg_msgs_py.convert import point_stamped_cdr
 from wpg_msgs_py.topics import GAZE_TARGET, LANDMARK, STAGE1_TASKS
 
 from .node_base import WpgNode, run_node
 from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, load_pattern, period_ns,
-                       stamp_of, tasks_from_msg)
+                       tasks_from_msg)
 
 
 class GazeSmoother:
@@ -109,7 +109,7 @@ class HeadTrackerNode(WpgNode):
         self._next: int | None = None
         self.timer_tick = TickTimer()
         self.subscription(LANDMARK, self._on_landmark)
-        self.subscription(STAGE1_TASKS, self._on_tasks)
+        self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)   # CDR bytes (wpg_msgs_py.cdr)
         self.diagnostics.update("OK", "aiming at the default landmark",
                                 landmark=self.gaze.landmark.tolist())
 
@@ -135,7 +135,7 @@ class HeadTrackerNode(WpgNode):
             self.diagnostics.update("ERROR", f"stage-1 tasks refused: {exc}")
             return
         if self._next is None:
-            self.pub.publish(point_stamped(self.gaze.aim, stamp_of(j, self.t_ns)))
+            self.pub.publish(point_stamped_cdr(self.gaze.aim, j * self.t_ns))
         elif j != self._next:
             self.diagnostics.update("ERROR", f"stage-1 tasks of sample {j} arrived, expected "
                                     f"{self._next}")
@@ -150,7 +150,7 @@ class HeadTrackerNode(WpgNode):
             else:
                 self.diagnostics.update("OK", "tracking the landmark",
                                         landmark=self.gaze.landmark.tolist())
-        self.pub.publish(point_stamped(aim, stamp_of(j + 1, self.t_ns)))
+        self.pub.publish(point_stamped_cdr(aim, (j + 1) * self.t_ns))
         if j % 100 == 0 and self.gaze.warning is None:
             self.diagnostics.update("OK", "tracking the landmark",
                                     landmark=self.gaze.landmark.tolist(), **self.timer_tick.values())

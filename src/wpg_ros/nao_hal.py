@@ -32,9 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rosgraph_msgs.msg import Clock as ClockMsg
 
-from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, joint_state, pose_stamped_from_se3, time_from_ns
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state_cdr,
+                                 pose_stamped_from_se3, time_from_ns)
 from wpg_msgs_py.topics import BASE_POSE_MEASURED, CLOCK_TOPIC, FRAME_WORLD, JOINT_COMMANDS, JOINT_STATES
 
 from .hal_backends import make_backend
@@ -124,7 +125,8 @@ class NaoHal(WpgNode):
         self.pub_clock = self.publisher(CLOCK_TOPIC) if self.publish_clock else None
         self.pub_base = self.publisher(BASE_POSE_MEASURED)
         self.pub_sensors = SensorPublisher(self)  # FSRs, foot wrenches, IMU (if measured)
-        self.sub_commands = self.subscription(JOINT_COMMANDS, self._on_command)
+        # the per-tick streams as CDR bytes (raw=True, wpg_msgs_py.cdr)
+        self.sub_commands = self.subscription(JOINT_COMMANDS, self._on_command, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         cb = self._on_realtime_timer if self.mode == "realtime" else self._on_watchdog_timer
         self.timer = self.create_timer(self.period, cb, clock=steady)
@@ -189,11 +191,11 @@ class NaoHal(WpgNode):
         self._report(result, watchdog)
 
     def _publish_state(self) -> None:
-        t_ns = self.sim_time_ns
-        stamp = time_from_ns(t_ns) if self.publish_clock else self.now_msg()
+        t_ns = self.sim_time_ns if self.publish_clock else self.get_clock().now().nanoseconds
         if self.pub_clock is not None:
-            self.pub_clock.publish(ClockMsg(clock=stamp))
-        self.pub_states.publish(joint_state(self.measured, stamp, velocities=self.velocity))
+            self.pub_clock.publish(cdr.clock(t_ns))
+        self.pub_states.publish(joint_state_cdr(self.measured, t_ns, velocities=self.velocity))
+        stamp = time_from_ns(t_ns)
         base = self.backend.base_pose()
         if base is not None:
             self.pub_base.publish(pose_stamped_from_se3(base, stamp, FRAME_WORLD))

@@ -28,13 +28,14 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.utilities import remove_ros_args
 
-from wpg_msgs_py.convert import JOINT_NAMES, joint_state
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import JOINT_NAMES, joint_state_cdr
 from wpg_msgs_py.topics import (BASE_POSE, DIAGNOSTICS, GAZE_TARGET, JOINT_COMMANDS,
                                 STAGE1_BASE, STAGE1_JOINTS, STAGE1_TASKS, STAGE2_TASKS)
 
 from .node_base import WpgNode, run_node
-from .pipeline import (TickTimer, deep_publisher, NODES_PARAMS, PipelineError, base_pose_msg, load_pattern, period_ns,
-                       sample_index, stamp_of, tasks_from_msg)
+from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_pose_cdr, deep_publisher,
+                       load_pattern, period_ns, sample_index, tasks_from_msg)
 
 #: stage-2 holds when one of these reports ERROR (their faults make stage-2 input unsafe)
 UPSTREAM = ("pik_stage1", "zmp_estimator", "preview_controller")
@@ -77,27 +78,30 @@ class PikSolverNode(WpgNode):
         if stage == 1:
             self.pub_q = self.publisher(STAGE1_JOINTS)
             self.pub_base = self.publisher(STAGE1_BASE)
-            self.subscription(STAGE1_TASKS, self._on_tasks)
+            self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)
         else:
             self.pub_q = deep_publisher(self, JOINT_COMMANDS)
             self.pub_base = deep_publisher(self, BASE_POSE)
-            self.subscription(STAGE2_TASKS, self._on_tasks)
+            self.subscription(STAGE2_TASKS, self._on_tasks, raw=True)
             self.subscription(DIAGNOSTICS, self._on_diagnostics)
-        self.subscription(GAZE_TARGET, self._on_gaze)
+        self.subscription(GAZE_TARGET, self._on_gaze, raw=True)
         self.diagnostics.update("OK", "ready")
 
     # ------------------------------------------------------------------ inputs
-    def _on_gaze(self, msg) -> None:
-        j = sample_index(msg.header.stamp, self.t_ns)
-        p = np.array([msg.point.x, msg.point.y, msg.point.z])
-        self._gaze[j] = p
+    # (the streams arrive as CDR bytes, raw=True: wpg_msgs_py.cdr)
+    def _on_gaze(self, data: bytes) -> None:
+        stamp, _frame, p = cdr.point_stamped_from(data)
+        self._gaze[sample_index(stamp, self.t_ns)] = p
         self._drain()
 
-    def _on_tasks(self, msg) -> None:
+    def _on_tasks(self, data: bytes) -> None:
         try:
-            j, com, support, feet = tasks_from_msg(msg, self.t_ns)
+            j, com, support, feet = tasks_from_msg(data, self.t_ns)
         except PipelineError as exc:
-            j = sample_index(msg.header.stamp, self.t_ns)
+            try:
+                j = sample_index(cdr.header_of(data)[0], self.t_ns)
+            except cdr.CdrError:
+                j = max(self._tasks, default=-1) + 1
             self._tasks[j] = None
             self._set_fault(f"sample {j}: {exc}")
         else:
@@ -152,8 +156,8 @@ class PikSolverNode(WpgNode):
             self.stream.q = self.safe_q.copy()
         else:
             self.safe_q = q
-        self.pub_q.publish(joint_state(q[7:], stamp_of(j, self.t_ns)))
-        self.pub_base.publish(base_pose_msg(q, j, self.t_ns))
+        self.pub_q.publish(joint_state_cdr(q[7:], j * self.t_ns))
+        self.pub_base.publish(base_pose_cdr(q, j, self.t_ns))
         if j % 100 == 0 and self.fault is None:
             self.diagnostics.update("OK", "solving", sample=j, **self.counts,
                                     **self.timer_tick.values())

@@ -22,7 +22,8 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Vector3
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, time_from_ns, time_to_ns,
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import (JOINT_NAMES, RAW, joint_positions, time_from_ns, time_to_ns,
                                  yaw_quaternion)
 from wpg_msgs_py.topics import FRAME_WORLD
 
@@ -49,8 +50,8 @@ def period_ns(params) -> int:
 
 
 def sample_index(stamp, t_ns: int) -> int:
-    """Integer sample index of a header stamp (must be a multiple of T)."""
-    ns = time_to_ns(stamp)
+    """Integer sample index of a header stamp or of a time in integer ns (a multiple of T)."""
+    ns = stamp if isinstance(stamp, int) else time_to_ns(stamp)
     j, r = divmod(ns, t_ns)
     if r > t_ns // 2:
         j += 1
@@ -82,30 +83,48 @@ def tasks_msg(j: int, t_ns: int, com, support: str, feet: dict) -> MultiDOFJoint
     return msg
 
 
-def tasks_from_msg(msg: MultiDOFJointTrajectory, t_ns: int):
-    """(j, com (3,), support side, feet side -> [x, y, z, yaw]) of a task-stack message."""
-    names = list(msg.joint_names)
+def tasks_cdr(j: int, t_ns: int, com, support: str, feet: dict) -> bytes:
+    """:func:`tasks_msg` serialized (CDR bytes for ``Publisher.publish``, wpg_msgs_py.cdr)."""
+    floating = "left" if support == "right" else "right"
+    rows = np.zeros((3, 7))
+    rows[0, :3] = com
+    rows[0, 6] = 1.0
+    for row, side in zip(rows[1:], (support, floating)):
+        x, y, z, yaw = (float(v) for v in feet[side])
+        row[:3] = x, y, z
+        row[5], row[6] = math.sin(0.5 * yaw), math.cos(0.5 * yaw)   # as yaw_quaternion
+    return cdr.multi_dof_trajectory(int(j) * t_ns, FRAME_WORLD,
+                                    ("com", SOLE_FRAME[support], SOLE_FRAME[floating]), rows)
+
+
+def tasks_from_msg(msg: MultiDOFJointTrajectory | bytes, t_ns: int):
+    """(j, com (3,), support side, feet side -> [x, y, z, yaw]) of a task-stack message or of
+    its CDR bytes (``raw=True`` subscriptions)."""
+    if isinstance(msg, RAW):
+        try:
+            stamp, _frame, names, points = cdr.multi_dof_trajectory_from(msg)
+        except cdr.CdrError as exc:
+            raise PipelineError(str(exc)) from None
+    else:
+        stamp, names = time_to_ns(msg.header.stamp), list(msg.joint_names)
+        points = [np.array([[t.translation.x, t.translation.y, t.translation.z,
+                             t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w]
+                            for t in p.transforms]).reshape(-1, 7) for p in msg.points]
     if len(names) != 3 or names[0] != "com" or set(names[1:]) != set(FRAME_SIDE):
         raise PipelineError(f"task stack joint_names must be [com, support sole, floating sole],"
                             f" got {names}")
-    if len(msg.points) != 1 or len(msg.points[0].transforms) != 3:
+    if len(points) != 1 or len(points[0]) != 3:
         raise PipelineError("task stack must have one point with 3 transforms")
-    tr = msg.points[0].transforms
-    vals = []
-    for t in tr:
-        v = [t.translation.x, t.translation.y, t.translation.z,
-             t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w]
-        if not all(math.isfinite(x) for x in v):
-            raise PipelineError(f"task stack of sample stamp {time_to_ns(msg.header.stamp)} ns "
-                                f"has a non-finite target")
-        vals.append(v)
-    com = np.array(vals[0][:3])
+    vals = points[0]
+    if not np.all(np.isfinite(vals)):
+        raise PipelineError(f"task stack of sample stamp {stamp} ns has a non-finite target")
+    com = vals[0, :3].copy()
     feet = {}
     for name, v in zip(names[1:], vals[1:]):
         qx, qy, qz, qw = v[3:]
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         feet[FRAME_SIDE[name]] = np.array([v[0], v[1], v[2], yaw])
-    return sample_index(msg.header.stamp, t_ns), com, FRAME_SIDE[names[1]], feet
+    return sample_index(stamp, t_ns), com, FRAME_SIDE[names[1]], feet
 
 
 # --------------------------------------------------------------------------- configurations
@@ -123,9 +142,18 @@ def base_pose_msg(q: np.ndarray, j: int, t_ns: int) -> PoseStamped:
     return msg
 
 
-def base_from_msg(msg: PoseStamped) -> np.ndarray:
-    p, o = msg.pose.position, msg.pose.orientation
-    b = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w])
+def base_pose_cdr(q: np.ndarray, j: int, t_ns: int) -> bytes:
+    """:func:`base_pose_msg` serialized (CDR bytes for ``Publisher.publish``)."""
+    return cdr.pose_stamped(int(j) * t_ns, FRAME_WORLD, q[:3], q[3:7])
+
+
+def base_from_msg(msg: PoseStamped | bytes) -> np.ndarray:
+    """(x, y, z, qx, qy, qz, qw) of a base PoseStamped or of its CDR bytes."""
+    if isinstance(msg, RAW):
+        b = cdr.pose_stamped_from(msg)[2]
+    else:
+        p, o = msg.pose.position, msg.pose.orientation
+        b = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w])
     if not np.all(np.isfinite(b)):
         raise PipelineError("base pose is not finite")
     return b

@@ -21,15 +21,16 @@ import time
 
 import numpy as np
 
-from wpg_msgs_py.convert import point_stamped, soles_from_pose_array
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import point_stamped_cdr, soles_from_pose_array
 from wpg_msgs_py.topics import (COM_CORRECTED, COM_REFERENCE, FOOTSTEPS, GAZE_TARGET,
                                 JOINT_COMMANDS, JOINT_STATES, STAGE1_BASE, STAGE1_JOINTS,
                                 STAGE1_TASKS, STAGE2_TASKS, ZMP_PREVIEW, ZMP_REAL_STAGE1,
                                 ZMP_REFERENCE)
 
 from .node_base import WpgNode, run_node
-from .pipeline import (TickTimer, deep_publisher, NODES_PARAMS, load_pattern, period_ns, sample_index, stamp_of,
-                       tasks_msg)
+from .pipeline import (NODES_PARAMS, TickTimer, deep_publisher, load_pattern, period_ns,
+                       sample_index, tasks_cdr)
 
 #: (topic, publishers needed, subscribers needed) before the pipeline starts.
 GRAPH = ((STAGE1_TASKS.name, 1, 2), (GAZE_TARGET.name, 1, 2), (STAGE2_TASKS.name, 1, 1),
@@ -88,8 +89,10 @@ class PreviewControllerNode(WpgNode):
         self.pub_pc = deep_publisher(self, ZMP_PREVIEW)
         self.pub_com1 = deep_publisher(self, COM_REFERENCE)
         self.pub_com2 = deep_publisher(self, COM_CORRECTED)
-        self.subscription(JOINT_STATES, self._on_tick)
-        self.subscription(ZMP_REAL_STAGE1, self._on_zmp_real1)
+        # the per-tick streams as CDR bytes (raw=True, wpg_msgs_py.cdr): the tick needs only
+        # the stamp of /joint_states
+        self.subscription(JOINT_STATES, self._on_tick, raw=True)
+        self.subscription(ZMP_REAL_STAGE1, self._on_zmp_real1, raw=True)
         self.subscription(FOOTSTEPS, self._on_footsteps)
         self.diagnostics.update("OK", "waiting for the suite" if self.wait_for_graph
                                 else "waiting for /joint_states")
@@ -107,12 +110,12 @@ class PreviewControllerNode(WpgNode):
             self._graph_since = now
         return now - self._graph_since >= self.settle
 
-    def _on_tick(self, msg) -> None:
+    def _on_tick(self, data: bytes) -> None:
         with self.timer_tick:
-            self._tick(msg)
+            self._tick(cdr.header_of(data)[0])
 
-    def _tick(self, msg) -> None:
-        self.tick = sample_index(msg.header.stamp, self.t_ns)
+    def _tick(self, stamp_ns: int) -> None:
+        self.tick = sample_index(stamp_ns, self.t_ns)
         if self.t0 is None:
             if not self._graph_complete():
                 return
@@ -130,7 +133,7 @@ class PreviewControllerNode(WpgNode):
         s = self.online.next_stage1()
         j = s.targets.k
         self._figures[j] = (s.targets.zmp_ref, s.zmp_pc)
-        self.pub_tasks1.publish(tasks_msg(self.t0 + j, self.t_ns, s.com, s.targets.support,
+        self.pub_tasks1.publish(tasks_cdr(self.t0 + j, self.t_ns, s.com, s.targets.support,
                                           s.targets.feet))
 
     def _stage2(self) -> None:
@@ -140,15 +143,15 @@ class PreviewControllerNode(WpgNode):
         while self.online.k2 <= k_max and self.online.stage2_ready():
             s = self.online.next_stage2()
             j = s.targets.k
-            stamp = stamp_of(self.t0 + j, self.t_ns)
-            self.pub_tasks2.publish(tasks_msg(self.t0 + j, self.t_ns, s.com, s.targets.support,
+            stamp = (self.t0 + j) * self.t_ns
+            self.pub_tasks2.publish(tasks_cdr(self.t0 + j, self.t_ns, s.com, s.targets.support,
                                               s.targets.feet))
             zmp_ref, zmp_pc = self._figures.pop(j)
             p_z = self.pattern.zmp_height
-            self.pub_ref.publish(point_stamped([*zmp_ref, p_z], stamp))
-            self.pub_pc.publish(point_stamped([*zmp_pc, p_z], stamp))
-            self.pub_com1.publish(point_stamped(s.com_reference, stamp))
-            self.pub_com2.publish(point_stamped(s.com, stamp))
+            self.pub_ref.publish(point_stamped_cdr([*zmp_ref, p_z], stamp))
+            self.pub_pc.publish(point_stamped_cdr([*zmp_pc, p_z], stamp))
+            self.pub_com1.publish(point_stamped_cdr(s.com_reference, stamp))
+            self.pub_com2.publish(point_stamped_cdr(s.com, stamp))
             walking = self.online.schedule.walking(j)
             if j % 100 == 0 or walking != getattr(self, "_was_walking", None):
                 self._was_walking = walking
@@ -156,12 +159,13 @@ class PreviewControllerNode(WpgNode):
                                         sample=j, t0=self.t0, plans=self.plans_accepted,
                                         **self.timer_tick.values())
 
-    def _on_zmp_real1(self, msg) -> None:
+    def _on_zmp_real1(self, data: bytes) -> None:
         if self.t0 is None:
             return
-        j = sample_index(msg.header.stamp, self.t_ns) - self.t0
         try:
-            self.online.add_zmp_real1(j, [msg.point.x, msg.point.y])
+            stamp, _frame, p = cdr.point_stamped_from(data)
+            j = sample_index(stamp, self.t_ns) - self.t0
+            self.online.add_zmp_real1(j, p[:2])
         except ValueError as exc:
             self.diagnostics.update("ERROR", f"/wpg/zmp/real_stage1 refused: {exc}")
             return

@@ -20,15 +20,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from wpg_msgs_py.convert import point_stamped
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import point_stamped_cdr
 from wpg_msgs_py.qos import deep
 from wpg_msgs_py.topics import (BASE_POSE, BASE_POSE_MEASURED, JOINT_COMMANDS, JOINT_STATES,
                                 STAGE1_BASE, STAGE1_JOINTS, ZMP_MEASURED, ZMP_REAL,
                                 ZMP_REAL_STAGE1)
 
 from .node_base import WpgNode, run_node
-from .pipeline import (TickTimer, deep_publisher, NODES_PARAMS, PipelineError, base_from_msg, load_pattern, period_ns,
-                       sample_index, stamp_of)
+from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_from_msg, deep_publisher,
+                       load_pattern, period_ns, sample_index)
 
 
 class ZmpStream:
@@ -66,6 +67,10 @@ class ZmpStream:
         return out
 
 
+#: measured parts (FSR, joints, base) kept waiting for the rest of their stamp
+PENDING_STAMPS = 20
+
+
 class MeasuredZmp:
     """Pairs FSR readings, measured joints and measured base pose of one stamp -> FSR ZMP."""
 
@@ -83,6 +88,8 @@ class MeasuredZmp:
         parts = self._parts.setdefault(t_ns, {})
         parts.update(part)
         if len(parts) < 3:
+            while len(self._parts) > PENDING_STAMPS:       # a part that never came
+                del self._parts[min(self._parts)]
             return None
         del self._parts[t_ns]
         for old in [t for t in self._parts if t < t_ns]:      # stale halves
@@ -113,13 +120,11 @@ class ZmpEstimatorNode(WpgNode):
         from .hal_sensors import FSR
 
         self.subscription(FSR, self._measured_cb("fsr"), qos=deep(FSR.qos))
-        self.subscription(JOINT_STATES, self._measured_cb("joints"), qos=deep(JOINT_STATES.qos))
-        self.subscription(BASE_POSE_MEASURED, self._measured_cb("base"),
-                          qos=deep(BASE_POSE_MEASURED.qos))
+        self._measured_subs = None    # /joint_states, measured base: from the first FSR reading
         for stage, (jt, bt) in {1: (STAGE1_JOINTS, STAGE1_BASE),
-                                2: (JOINT_COMMANDS, BASE_POSE)}.items():
-            self.subscription(jt, self._part_cb(stage, "joints"), qos=deep(jt.qos))
-            self.subscription(bt, self._part_cb(stage, "base"), qos=deep(bt.qos))
+                                2: (JOINT_COMMANDS, BASE_POSE)}.items():   # CDR bytes
+            self.subscription(jt, self._part_cb(stage, "joints"), qos=deep(jt.qos), raw=True)
+            self.subscription(bt, self._part_cb(stage, "base"), qos=deep(bt.qos), raw=True)
         self.diagnostics.update("OK", "ready")
 
     def _part_cb(self, stage: int, part: str):
@@ -128,10 +133,14 @@ class ZmpEstimatorNode(WpgNode):
 
         parse = joint_positions if part == "joints" else base_from_msg
 
-        def cb(msg):
-            j = sample_index(msg.header.stamp, self.t_ns)
+        def cb(data: bytes):
             try:
-                value = parse(msg)
+                j = sample_index(cdr.header_of(data)[0], self.t_ns)
+            except ValueError as exc:
+                self.diagnostics.update("ERROR", f"stage {stage} {part}: {exc}")
+                return
+            try:
+                value = parse(data)
             except (ValueError, PipelineError) as exc:
                 self.diagnostics.update("ERROR", f"stage {stage} {part} of sample {j}: {exc}")
                 return
@@ -143,6 +152,14 @@ class ZmpEstimatorNode(WpgNode):
         from wpg_msgs_py.convert import joint_positions, time_to_ns
 
         def cb(msg):
+            if part == "fsr" and self._measured_subs is None:
+                # a robot with foot sensors: now follow its joints and base too (a kinematic
+                # HAL has no FSRs, and /joint_states every tick would cost for nothing)
+                self._measured_subs = (
+                    self.subscription(JOINT_STATES, self._measured_cb("joints"),
+                                      qos=deep(JOINT_STATES.qos), raw=True),
+                    self.subscription(BASE_POSE_MEASURED, self._measured_cb("base"),
+                                      qos=deep(BASE_POSE_MEASURED.qos)))
             try:
                 if part == "fsr":
                     value = np.asarray(msg.effort, dtype=float)
@@ -152,14 +169,16 @@ class ZmpEstimatorNode(WpgNode):
                     value = joint_positions(msg)
                 else:
                     value = base_from_msg(msg)
-                out = self.measured.add(time_to_ns(msg.header.stamp), **{part: value})
+                stamp = cdr.header_of(msg)[0] if part == "joints" else time_to_ns(
+                    msg.header.stamp)
+                out = self.measured.add(stamp, **{part: value})
             except (ValueError, PipelineError) as exc:   # no foot loaded, bad message
                 self.diagnostics.update("WARN", f"measured ZMP: {exc}")
                 return
             if out is not None:
                 zmp, _load = out
-                self.pub_measured.publish(point_stamped([zmp[0], zmp[1], self.pattern.zmp_height],
-                                                        msg.header.stamp))
+                self.pub_measured.publish(point_stamped_cdr(
+                    [zmp[0], zmp[1], self.pattern.zmp_height], stamp))
         return cb
 
     def _emit(self, stage: int, zmps) -> None:
@@ -167,8 +186,8 @@ class ZmpEstimatorNode(WpgNode):
             if not np.all(np.isfinite(z)):
                 self.diagnostics.update("ERROR", f"stage {stage} ZMP of sample {j} is not finite")
                 continue
-            self.pubs[stage].publish(point_stamped([z[0], z[1], self.pattern.zmp_height],
-                                                   stamp_of(j, self.t_ns)))
+            self.pubs[stage].publish(point_stamped_cdr([z[0], z[1], self.pattern.zmp_height],
+                                                       j * self.t_ns))
             if stage == 1 and j % 100 == 0:
                 self.diagnostics.update("OK", "estimating", sample=j,
                                         **self.timer_tick.values())
