@@ -298,7 +298,7 @@ class PatternGenerator:
             s2 = self._pik_stage("stage 2", ik2,
                                  np.vstack([pre_com, first.com[:n + 1] + correction_com]),
                                  feet_pre, support_pre, landmark, q0_2, progress)
-            s2 = _truncate(_drop_first(s2, h, self.nao, p), n)
+            s2 = _truncate(_drop_first(s2, h), n)
             result.stages.append(s2)
         result.compute_time = time.perf_counter() - t_start
         return result
@@ -311,11 +311,10 @@ def _truncate(stage: StageResult, n: int) -> StageResult:
                        compute_time=stage.compute_time, solved=stage.solved)
 
 
-def _drop_first(stage: StageResult, h: int, nao: NaoModel, params) -> StageResult:
-    """A stage without its first h samples; the multibody ZMP of the rest is recomputed with the
-    last dropped sample as q(−1) (the motion really was there)."""
-    q = stage.q[h - 1:]
-    zmp = walk_zmp(nao, q, params.sample_time, params.zmp_height)[1:]
-    return StageResult(com=stage.com[h:], q=stage.q[h:], zmp_real=zmp,
+def _drop_first(stage: StageResult, h: int) -> StageResult:
+    """A stage without its first h samples. Its multibody ZMP is the stage's own from sample h
+    on: eqs. 2.120-2.121 at sample k use q(k-1), q(k), q(k+1) only (central differences), so
+    sample h keeps the last dropped sample as q(-1) (the motion really was there)."""
+    return StageResult(com=stage.com[h:], q=stage.q[h:], zmp_real=stage.zmp_real[h:],
                        iterations=stage.iterations[h:], converged=stage.converged[h:],
                        compute_time=stage.compute_time, solved=stage.solved)
