@@ -51,16 +51,20 @@ def main():
     longest = cfg.step_x[1]
 
     goal = (3.0, 0.05, 0.0)
-    times, plan = [], None
+    times, setup, search, plan = [], [], [], None
     for _ in range(20):
         t = time.perf_counter()
         plan = plan_to_goal(initial_stance(), goal, params, nao, obstacles=OBSTACLES,
                             landmark=(1.0, 1.0, 0.5))
         times.append(time.perf_counter() - t)
+        setup.append(plan.seconds["setup"])
+        search.append(plan.seconds["search"])
     bound = 3.0 / longest
-    print(f"3 m among 5 obstacles: median {1e3 * np.median(times):.0f} ms (target < 100), "
-          f"{len(plan.steps)} steps, lower bound {bound:.1f} ({len(plan.steps) / bound - 1:+.0%}), "
-          f"{plan.expansions} expansions, landmark in view: {plan.landmark_visible}")
+    print(f"3 m among 5 obstacles: median {1e3 * np.median(times):.0f} ms (target < 100; "
+          f"setup with the floor grid {1e3 * np.median(setup):.0f} ms, search "
+          f"{1e3 * np.median(search):.0f} ms), {len(plan.steps)} steps, lower bound "
+          f"{bound:.1f} ({len(plan.steps) / bound - 1:+.0%}), {plan.expansions} expansions, "
+          f"landmark in view: {plan.landmark_visible}")
 
     for g in [(1.0, 0.05, 0.0), (3.0, 0.05, 0.0), (2.0, 1.05, math.atan2(1, 2)),
               (1.2, 1.25, math.pi / 4)]:
@@ -128,6 +132,8 @@ def main():
         except FootstepError:
             infeasible += 1
         infeasible += clearance_violations(p, nao, obs, cfg.margin)
+    if not dts:
+        return
     dts = 1e3 * np.array(dts)
     print(f"{args.random} random goal/obstacle sets in {time.perf_counter() - t0:.1f} s "
           f"(max_expansions {args.random_expansions}): {ok} planned, {infeasible} infeasible "

@@ -370,3 +370,35 @@ def test_abs_wrap_is_the_distance_to_the_nearest_full_turn():
     x = np.random.default_rng(2).uniform(-20.0, 20.0, size=(3, 50))
     want = np.array([[abs(math.remainder(v, 2.0 * math.pi)) for v in row] for row in x])
     np.testing.assert_allclose(_abs_wrap(x.copy()), want, atol=1e-12)
+
+
+def test_polygon_clearance_test_agrees_with_exact_distance():
+    """The search's exact test against a polygon (separating axis + vertex-edge distances) says
+    'clear' exactly when the independent distance above is at least the required gap, for
+    soles (rectangles) and swing segments, zero-length ones included."""
+    from wpg_core.planner import _clear_of_polygon, _polygon_axes
+
+    rng = np.random.default_rng(8)
+    box = np.array([[-0.05, -0.04], [0.11, -0.04], [0.11, 0.05], [-0.05, 0.05]])
+    outcomes = set()
+    for _ in range(40):
+        a = np.sort(rng.uniform(0, 2 * math.pi, rng.integers(3, 7)))
+        if np.min(np.diff(np.r_[a, a[0] + 2 * math.pi])) < 0.3:
+            continue
+        obs = polygon(rng.uniform(-0.2, 0.2, 2)
+                      + rng.uniform(0.05, 0.3) * np.column_stack([np.cos(a), np.sin(a)]))
+        od = _obs_dict(obs)
+        p0 = rng.uniform(-0.6, 0.6, (30, 2))
+        th = rng.uniform(-math.pi, math.pi, 30)
+        soles = np.array([box @ np.array([[math.cos(t), math.sin(t)], [-math.sin(t), math.cos(t)]])
+                          + p for t, p in zip(th, p0)])
+        segs = np.stack([p0, p0 + rng.uniform(-0.15, 0.15, (30, 2))], axis=1)
+        segs[:3, 1] = segs[:3, 0]
+        for shapes, need in ((soles, 0.02), (segs, 0.064)):
+            got = _clear_of_polygon(shapes, _polygon_axes(obs), need)
+            for shape, g in zip(shapes, got):
+                d = _dist(list(shape), od)
+                if abs(d - need) > 1e-9:
+                    assert bool(g) == (d >= need), (shape, d, need)
+                    outcomes.add(bool(g))
+    assert outcomes == {True, False}

@@ -47,6 +47,7 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import math
+import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -320,6 +321,43 @@ def _poly_distance(shapes: np.ndarray, obs: Obstacle) -> np.ndarray:
     return np.where(inside, 0.0, d)
 
 
+def _polygon_axes(obs: Obstacle):
+    """A convex polygon's vertices, edges and extent along its outward edge normals (ey, −ex),
+    for :func:`_clear_of_polygon`."""
+    qx, qy = obs.vertices[:, 0], obs.vertices[:, 1]
+    ex, ey = np.roll(qx, -1) - qx, np.roll(qy, -1) - qy
+    pro = qx[:, None] * ey - qy[:, None] * ex                   # (vertex, axis)
+    return qx, qy, ex, ey, ex * ex + ey * ey, pro.min(axis=0), pro.max(axis=0)
+
+
+def _clear_of_polygon(shapes: np.ndarray, axes, need: float) -> np.ndarray:
+    """Whether each convex shape (K, m, 2) — a polygon (m ≥ 3, CCW) or a segment (m = 2) — is at
+    least ``need`` > 0 from a convex polygon (``axes``: its :func:`_polygon_axes`): disjoint (a
+    separating axis among the edge normals of both) and every vertex at least ``need`` from
+    the other's edges (for disjoint convex shapes the nearest pair has a vertex in it)."""
+    qx, qy, ex, ey, e2, q_lo, q_hi = axes
+    m = shapes.shape[1]
+    px, py = shapes[..., 0], shapes[..., 1]                     # (K, m)
+    nxt = (np.arange(m) + 1) % m
+    fx, fy = px[:, nxt] - px, py[:, nxt] - py                   # shape edges (K, m)
+    # separating axes: the obstacle's edge normals, then the shape's
+    pro_p = px[:, :, None] * ey - py[:, :, None] * ex           # (K, m, n)
+    sep = np.any((pro_p.min(axis=1) > q_hi) | (pro_p.max(axis=1) < q_lo), axis=1)
+    gp = px[:, :, None] * fy[:, None, :] - py[:, :, None] * fx[:, None, :]   # (K, m, m)
+    gq = qx[None, :, None] * fy[:, None, :] - qy[None, :, None] * fx[:, None, :]  # (K, n, m)
+    sep |= np.any((gp.min(axis=1) > gq.max(axis=1)) | (gp.max(axis=1) < gq.min(axis=1)), axis=1)
+    # shape vertices to obstacle edges
+    ux, uy = px[:, :, None] - qx, py[:, :, None] - qy          # (K, m, n)
+    t = np.clip((ux * ex + uy * ey) / e2, 0.0, 1.0)
+    d2 = ((ux - t * ex) ** 2 + (uy - t * ey) ** 2).min(axis=(1, 2))
+    # obstacle vertices to shape edges
+    vx, vy = -ux, -uy
+    fx, fy = fx[:, :, None], fy[:, :, None]
+    t = np.clip((vx * fx + vy * fy) / np.maximum(fx * fx + fy * fy, 1e-300), 0.0, 1.0)
+    d2 = np.minimum(d2, ((vx - t * fx) ** 2 + (vy - t * fy) ** 2).min(axis=(1, 2)))
+    return sep & (d2 >= need * need)
+
+
 # -- lattice -----------------------------------------------------------------------------------
 
 def _foot_xy(side: str, mid, yaw: float, sep: float) -> Footstep:
@@ -524,6 +562,7 @@ class GoalPlan(FootstepPlan):
     head_yaw: np.ndarray | None = None          # needed at the start and after every step
     head_yaw_range: float = math.pi
     landmark_visible: bool = True               # head yaw within range all along the walk
+    seconds: dict = field(default_factory=dict)  # wall time: setup (floor grid), search
 
 
 def _sole_centre(cfg_sole, side: str) -> np.ndarray:
@@ -716,6 +755,8 @@ class _Search:
                                    cfg.grid_resolution, cfg.grid_pad, _ARRIVAL)
             self.ob_c = np.array([o.center for o in self.obstacles])
             self.ob_r = np.array([o.bound for o in self.obstacles])
+            self.poly_axes = [_polygon_axes(o) if o.kind == "polygon" else None
+                              for o in self.obstacles]
             # the goal soles' grid clearances (every closing step lands there)
             self.goal_clear = {}
             for side, g in self.goal_feet.items():
@@ -804,7 +845,7 @@ class _Search:
         """The exact test of :meth:`free` against obstacles ``which`` (indices); ``cen``: the
         poses' sole centres if already known. A circle: its centre's distance to the sole
         rectangle (in the sole frame) and to the sweep segment, less the radius; a polygon:
-        :func:`_poly_distance`."""
+        :func:`_clear_of_polygon`."""
         m = self.cfg.margin
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         if cen is None:
@@ -832,8 +873,8 @@ class _Search:
                 R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)   # (k, 2, 2)
                 poly = np.einsum("kij,mj->kmi", R, self.corners[side]) + poses[:, None, :2]
                 seg = np.stack([np.broadcast_to(cen_old, (len(poses), 2)), cen], axis=1)
-            ok &= _poly_distance(poly, o) >= m
-            ok &= _poly_distance(seg, o) >= self.half_width + m
+            ok &= _clear_of_polygon(poly, self.poly_axes[n], m)
+            ok &= _clear_of_polygon(seg, self.poly_axes[n], self.half_width + m)
         return ok
 
     def head_cost(self, mid, yaw):
@@ -1105,7 +1146,9 @@ def plan_to_goal(stance: dict[str, Footstep], goal_xytheta, params, nao,
     if first not in (None, "left", "right"):
         raise PlannerError(f"first = {first!r} is not 'left' or 'right'")
     stance = {s: stance[s] for s in ("right", "left")}
+    t0 = time.perf_counter()
     search = _Search(stance, goal_xy, goal_yaw, params, nao, cfg, obstacles, landmark)
+    t1 = time.perf_counter()
     _check_obstacles_at(stance, goal_xy, search)
     if search.grid is not None and not all(
             np.isfinite(search.grid.lookup(search._centres(s, np.array(
@@ -1113,9 +1156,11 @@ def plan_to_goal(stance: dict[str, Footstep], goal_xytheta, params, nao,
             for k, s in enumerate(("left", "right"))):
         raise PlannerError(f"goal ({goal_xy[0]:.3f}, {goal_xy[1]:.3f}) is unreachable: "
                            f"obstacles close every way from the start to it")
+    t2 = time.perf_counter()
     steps, cost, expansions = search.run(first)
     plan = GoalPlan(initial=stance, steps=steps, cost=cost, expansions=expansions,
-                    head_yaw_range=search.head_range)
+                    head_yaw_range=search.head_range,
+                    seconds={"setup": t1 - t0, "search": time.perf_counter() - t2})
     if steps:
         try:
             validate_plan(plan, nao, params.com_height)
