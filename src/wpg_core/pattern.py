@@ -109,14 +109,22 @@ class PikStream:
         self.q = np.array(q_start, dtype=float)
         self.q_before = self.q.copy()
         self._head = nao.frame_id["head"]
+        self._soles = {}                  # side -> (row bytes, its sole_pose): a foot that
+                                          # stays (the support foot) keeps its SE3
+
+    def _sole(self, side: str, row) -> pin.SE3:
+        key = np.asarray(row, dtype=float).tobytes()
+        hit = self._soles.get(side)
+        if hit is None or hit[0] != key:
+            hit = self._soles[side] = (key, sole_pose(row))
+        return hit[1]
 
     def solve(self, com: np.ndarray, support: str, feet: dict[str, np.ndarray],
               landmark: np.ndarray):
         head = self.ik.stack.frame_translation(self.q, self._head)
         yaw, pitch = gaze_angles(head, landmark)
         targets = IKTargets(com=np.asarray(com, dtype=float), support_side=support,
-                            feet={"right": sole_pose(feet["right"]),
-                                  "left": sole_pose(feet["left"])},
+                            feet={side: self._sole(side, feet[side]) for side in SIDES},
                             gaze=(float(yaw), float(pitch)))
         res = self.ik.solve(self.q, targets, steps=self.ik.params.sample_iterations)
         self.q_before = self.q
