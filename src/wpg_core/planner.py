@@ -10,8 +10,19 @@ pose (s_x, s_y, s_θ) in the support sole frame from the lattice of params/plann
 action is checked once against :func:`~wpg_core.footsteps.validate_plan`'s pair bounds (reach,
 crossing, sole overlap, 30°), so the search only checks obstacles: the landing sole (distance ≥
 margin) and the swing sweep (the segment between the old and new sole centres, inflated by half
-the sole width + margin); a floor grid's clearance passes the clearly free ones, the rest get the
-exact distance.
+the sole width + margin). A floor grid's clearance bounds decide the clear cases: a sole is
+covered by ``sole_disks`` disks, the sweep's clearance is ≥ (c0 + c1 − L)/2 from its ends'
+(clearance is 1-Lipschitz), and an upper bound below half the width + margin at the new centre
+fails it; the rest get the exact test (a circle in closed form, a polygon by separating axes
+and vertex–edge distances).
+
+Expansion: one product of the support foot's rotation with a per-side table of the actions'
+points (landing soles, their centres and disks, the mid-stance points) places every successor,
+one grid lookup gives their distances, clearances and ways. The successors are sorted by (f, h)
+once and enter the open list one at a time (popping one pushes the next of its batch): pops come
+in the order they would with all pushed, without a heap entry for the many never reached. A
+key closes at its first pop; a popped entry is dropped if its key is closed or a cheaper entry
+(lower g) of it has been generated, before or after it.
 
 Cost per step (closing steps too): ``step`` + ``backward``·(backward |x|) + ``side``·(opening
 wider than the stance) + ``turn``·|s_θ| + ``head_yaw``·(head yaw beyond the HeadYaw range).
@@ -36,7 +47,7 @@ search of every turn-in-place state (1–44 s). Why this one:
   arrival direction and the bend between them). E is not a bound (mixed gaits, e.g. diagonal,
   can be cheaper), so with κ > 0 the ε-bound (cost ≤ ε·best) does not hold strictly; κ = 0 gives
   it back. Measured (bench/planner.py): open-floor plans within 2–13 % of distance / longest step
-  and behind / beside goals in ~20–60 ms (30–45 expansions) instead of 2–44 s.
+  and behind / beside goals in ~5–15 ms (40–60 expansions) instead of 2–44 s.
 
 From any state whose support foot can reach the goal pose of the other foot, a "close" successor
 finishes with that foot at its goal and, if needed, the support foot beside it.
