@@ -8,8 +8,11 @@ and prints the PIK time per sample per stage, the wall time of the whole walk an
 faster than real time it is, and the targets of the pattern-generator issue (stage-2 cut of the
 multibody-ZMP error, support margin, feet/CoM/gaze accuracy, joint-limit violations). The IK
 step against pink (one weighted QP, daqp) on the same targets comes from bench/ik.py.
+Speed targets of issue #3 (QP cascade, one core): PIK <= 0.5 ms per sample per stage, the
+two-stage walk <= 0.75 s per 750 samples. With --repeat N: the best of N, and the median.
 Figures only: nothing here asserts a time.
 """
+
 
 from __future__ import annotations
 
@@ -32,6 +35,10 @@ from wpg_core.metrics import summarize  # noqa: E402
 from wpg_core.model import NaoModel  # noqa: E402
 from wpg_core.pattern import PatternGenerator  # noqa: E402
 
+PIK_TARGET_MS = 0.5           # ms per sample per stage (issue #3)
+WALK_TARGET_S = 0.75          # two-stage wall time per 750 samples (issue #3)
+TARGET_SAMPLES = 750
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -48,10 +55,12 @@ def main(argv=None) -> int:
         for solver in ("qp", "nullspace"):
             gen = PatternGenerator(nao, params, solver=solver)
             best = None
+            walls = []
             for _ in range(args.repeat):
                 t0 = time.perf_counter()
                 result = gen.generate(table, stages=2)
                 wall = time.perf_counter() - t0
+                walls.append(wall)
                 if best is None or wall < best[0]:
                     best = (wall, result)
             wall, result = best
@@ -60,9 +69,14 @@ def main(argv=None) -> int:
             per = s["compute_time_per_sample_ms"]
             e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
             duration = n * s["sample_time"]
+            per750 = wall * TARGET_SAMPLES / n
+            ok = (per750 <= WALK_TARGET_S and max(per["stage1"], per["stage2"]) <= PIK_TARGET_MS)
+            median = f" (median {np.median(walls):.3f} s)" if len(walls) > 1 else ""
             print(f"== {name} [{solver}] {n} samples ({duration:.2f} s of walk): wall {wall:.3f} s"
-                  f" = {duration / wall:.1f}x real time; PIK {per['stage1']:.3f} / "
-                  f"{per['stage2']:.3f} ms per sample (stage 1 / 2)")
+                  f"{median} = {duration / wall:.1f}x real time, {per750:.3f} s per "
+                  f"{TARGET_SAMPLES} samples; PIK {per['stage1']:.3f} / {per['stage2']:.3f} ms per"
+                  f" sample (stage 1 / 2); issue #3 (<= {WALK_TARGET_S} s, <= {PIK_TARGET_MS} ms)"
+                  f" {'OK' if ok else 'MISSED'}")
             print(f"   ZMP error rms/max stage 1 {1e3 * e1['rms']:.2f}/{1e3 * e1['max']:.2f} mm, "
                   f"stage 2 {1e3 * e2['rms']:.2f}/{1e3 * e2['max']:.2f} mm: cut x"
                   f"{e1['rms'] / e2['rms']:.1f} rms, x{e1['max'] / e2['max']:.1f} max (target "
