@@ -197,6 +197,49 @@ def test_fixed_steps_fall_back_to_the_loop_far_from_the_target(nao, stance):
     assert accuracy(nao, res.q, t)["com_mm"] <= 5 * 1e3 * FAR.tol_position
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_result_errors_are_the_task_errors_at_its_q(nao, stance, solver):
+    """IKResult.errors (made on first use, after later solves) are the task errors of its own
+    q against its own targets, recomputed here by plain FK: CoM, feet positions (support/
+    floating per the target's support side), gaze yaw/pitch, posture |q_ref - joints|."""
+    ik = PrioritizedIK(nao, solver=solver, posture=stance)
+    base = targets_of(nao, stance)
+    q, kept = stance, []
+    for k in range(6):
+        t = _walk_like_targets(base, 5 * k)
+        res = ik.solve(q, t, steps=1)
+        kept.append((res, t))
+        q = res.q
+    for res, t in kept:
+        v = fk(nao, res.q)
+        e = res.errors
+        assert abs(e["com"] - np.linalg.norm(v["com"] - t.com)) < 1e-12
+        floating = "left" if t.support_side == "right" else "right"
+        for name, side in (("support_position", t.support_side),
+                           ("floating_position", floating)):
+            assert abs(e[name] - np.linalg.norm(v[side].translation
+                                                - t.feet[side].translation)) < 1e-12
+        dyaw = (t.gaze[0] - v["gaze"][0] + np.pi) % (2 * np.pi) - np.pi
+        assert abs(e["gaze"] - np.hypot(dyaw, t.gaze[1] - v["gaze"][1])) < 1e-9
+        assert abs(e["posture"] - np.linalg.norm(stance[7:] - res.q[7:])) < 1e-12
+
+
+def test_frame_translation_of_any_frame_equals_forward_kinematics(nao, stance):
+    """The stack's kinematics place the 3 task frames only; frame_translation of any other
+    frame, at the last q or at another one, is still its FK position."""
+    ik = PrioritizedIK(nao, posture=stance)
+    t = targets_of(nao, stance)
+    res = ik.solve(stance, t, steps=1)
+    other = stance.copy()
+    other[7:] = np.clip(other[7:] + 0.05, nao.lower, nao.upper)
+    data = nao.model.createData()
+    for q in (res.q, other):
+        pin.framesForwardKinematics(nao.model, data, q)
+        for fid in range(nao.model.nframes):
+            assert np.allclose(ik.stack.frame_translation(q, fid), data.oMf[fid].translation,
+                               atol=1e-12)
+
+
 # ---------------------------------------------------------------------------- priorities ------
 def _step(ik, q, t):
     ik.stack.set_targets(t)

@@ -264,9 +264,11 @@ class CascadeQPSolver:
         self._y[k0:, 0] = y
         Q = self._Q
         self._Q_task[:] = qr
-        info = lapack.dorgqr(Q, tau, overwrite_a=1)[2]              # nv x nv, orthonormal
+        W, _, info = lapack.dorgqr(Q, tau, overwrite_a=1)           # nv x nv, orthonormal
         if info != 0:
             return None
+        if W is not Q:                    # (in place on a Fortran buffer; else copy it back)
+            Q[:] = W
         np.multiply(self._mask, self._y, out=self._my)
         np.matmul(self._Q_task, self._my, out=self._X4)              # x after levels 1..4
         e_post = stack.e_post                                       # posture: A = [0 I]

@@ -120,12 +120,13 @@ ERROR_NAMES = ("com", "support_position", "support_orientation", "floating_posit
 class TaskStack:
     """Evaluates the five levels (and the joint-limit box) at a configuration.
 
-    ``update(q, gain)`` runs the forward kinematics once (pinocchio ``computeJointJacobians``)
-    and fills the stacked task Jacobian ``A`` (17 x nv: CoM, support foot, floating foot, gaze)
-    with its errors ``e``, the posture error ``e_post`` and ``box``: the joint-limit bounds on
-    the joint part of x (eq. 3.5) divided by the integration gain, so that q + gain x stays
-    inside. The inequality rows (balance, collision) are computed on demand by
-    ``inequalities()``, only by the solver that uses them.
+    ``update(q, gain)`` runs the kinematics once per new q (``_kinematics``: one pinocchio
+    ``computeJointJacobians`` pass, the 3 task frames, the CoM Jacobian, the collision
+    distances) and fills the stacked task Jacobian ``A`` (17 x nv: CoM, support foot, floating
+    foot, gaze) with its errors ``e`` and the posture error ``e_post``; ``box`` (the joint-limit
+    bounds on the joint part of x, eq. 3.5, divided by the integration gain so that q + gain x
+    stays inside) and ``total_error`` are made on first use. The inequality rows (balance,
+    collision) are computed on demand by ``inequalities()``, only by the solver that uses them.
     """
 
     def __init__(self, nao: NaoModel, params: IKParams, collision=None):
