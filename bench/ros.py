@@ -3,10 +3,12 @@
     .venv/bin/python bench/ros.py [--duration 60] [--lockstep-samples 400]
 
 1. lock-step: throughput (ticks/s of simulated time), CPU ms per tick per process;
-2. real time (nao_hal's 100 Hz wall timer) for ``--duration`` s of walking: goal -> first
-   /joint_commands and goal -> /wpg/footsteps latency, missed deadlines (a command for tick k
-   seen after nao_hal's state of tick k + 1, i.e. later than T), p50/p99 of each node's work per
-   sample (the nodes' own TickTimer, from /diagnostics), CPU per tick.
+2. real time (nao_hal's 100 Hz wall timer) for ``--duration`` s of walking, the nodes under
+   SCHED_FIFO (params/nodes.yaml ``wpg_demo.realtime_priorities``; ``--normal-scheduler``
+   without): goal -> first /joint_commands and goal -> /wpg/footsteps latency, missed deadlines
+   (at the probe: a command for tick k seen after nao_hal's state of tick k + 1, i.e. later
+   than T; and as nao_hal counts them), p50/p99 of each node's work per sample (the nodes' own
+   TickTimer, from /diagnostics), CPU per tick.
 
 Targets (issue 4): zero missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms
 after the goal, on a 2-core machine. The machine is shared: the load average is printed.
@@ -33,7 +35,8 @@ def _cpu(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run(realtime: bool, goal, duration: float, samples: int) -> dict:
+def run(realtime: bool, goal, duration: float, samples: int,
+        normal_scheduler: bool = False) -> dict:
     from ros_helpers import ros_graph
 
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
@@ -45,8 +48,15 @@ def run(realtime: bool, goal, duration: float, samples: int) -> dict:
     T_NS = 10_000_000
     out: dict = {}
     with ros_graph() as (env, procs, probe):
+        # the probe takes ~6 messages per tick: rclpy's executor would delay its own stamps
+        from wpg_ros.executor import LeanExecutor
+
+        probe.executor.remove_node(probe.node)
+        probe.executor = LeanExecutor(context=probe.context)
+        probe.executor.add_node(probe.node)
         start_suite(procs, hal_params={"mode": "realtime" if realtime else "lockstep",
-                                       "watchdog_periods": 3 if realtime else 100})
+                                       "watchdog_periods": 3 if realtime else 100},
+                    realtime=realtime and not normal_scheduler)
         cmd_t: dict[int, float] = {}
         state_t: dict[int, float] = {}
         plan_t: list[float] = []
@@ -59,11 +69,18 @@ def run(realtime: bool, goal, duration: float, samples: int) -> dict:
         node.create_subscription(FOOTSTEPS.type, FOOTSTEPS.name,
                                  lambda m: plan_t.append(time.perf_counter()), FOOTSTEPS.qos)
 
+        hal: dict = {}
+
         def on_diag(m):
             for st in m.status:
                 vals = {kv.key: kv.value for kv in st.values}
                 if "tick_ms_p99" in vals:
                     diags[st.name.lstrip("/")] = vals
+                if st.name.lstrip("/") == "nao_hal" and "missed_deadlines" in vals:
+                    if hal and vals["missed_deadlines"] != hal["missed_deadlines"]:
+                        print(f"  [nao_hal missed tick {vals['last_missed_tick']}: "
+                              f"{st.message}]", flush=True)
+                    hal.update(vals)
         node.create_subscription(DIAGNOSTICS.type, DIAGNOSTICS.name, on_diag, 100)
         t_start = time.monotonic()
         procs.wait_for_nodes(list(SUITE), timeout=60, node=node)
@@ -81,8 +98,16 @@ def run(realtime: bool, goal, duration: float, samples: int) -> dict:
                                                  - t_goal)
         probe.spin_until(lambda: bool(plan_t), what="/wpg/footsteps")
         out["goal_to_plan_ms"] = 1e3 * (plan_t[0] - t_goal)
+        if realtime and not normal_scheduler:
+            # the probe above the nodes, so its stamps are when messages arrive
+            from wpg_ros.node_base import set_realtime_priority
+
+            note = set_realtime_priority(40)
+            if note:
+                print(f"  probe: {note}")
         c0 = {p.name: _cpu(p.pid) for p in procs.processes}
         k0, w0 = max(cmd_t), time.monotonic()
+        hal0 = dict(hal)
         if realtime:
             probe.spin_until(lambda: time.monotonic() - w0 > duration, timeout=duration + 30,
                              what=f"{duration} s of walking")
@@ -108,6 +133,16 @@ def run(realtime: bool, goal, duration: float, samples: int) -> dict:
             pass                      # a node in fault or WARN reports no timings
         out["node_tick_ms"] = {n: {k: float(v[k]) for k in ("tick_ms_p50", "tick_ms_p99")}
                                for n, v in sorted(diags.items())}
+        if realtime and hal and hal0:   # nao_hal's own count (1 Hz status: window +- 1 s)
+            out["hal_missed_deadlines"] = (int(hal["missed_deadlines"])
+                                           - int(hal0["missed_deadlines"]))
+            out["hal_ticks"] = int(hal["tick"]) - int(hal0["tick"])
+    if realtime and not normal_scheduler and hasattr(os, "sched_setscheduler"):
+        for tid in os.listdir("/proc/self/task"):          # back to the normal scheduler
+            try:
+                os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+            except OSError:
+                pass
     return out
 
 
@@ -119,6 +154,9 @@ def report(label: str, r: dict) -> None:
     print(f"  {r['ticks']} ticks, {r['ticks_per_s']:.1f} ticks/s; missed deadlines "
           f"{r['missed_deadlines']}; tick latency (state k -> command k) "
           + ", ".join(f"{k} {v:.1f} ms" for k, v in r["tick_latency_ms"].items()))
+    if "hal_missed_deadlines" in r:
+        print(f"  nao_hal: {r['hal_missed_deadlines']} of {r['hal_ticks']} ticks without the "
+              "command of the previous state (missed deadlines counted at the HAL)")
     print("  node work per sample: " + "; ".join(
         f"{n} p50 {v['tick_ms_p50']:.2f} / p99 {v['tick_ms_p99']:.2f} ms"
         for n, v in r["node_tick_ms"].items()))
@@ -131,13 +169,17 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="real-time walk (s)")
     parser.add_argument("--lockstep-samples", type=int, default=400)
     parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument("--normal-scheduler", action="store_true",
+                        help="real time without the SCHED_FIFO priorities of params/nodes.yaml")
     opts = parser.parse_args()
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
     report("lock-step", run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples))
     if not opts.skip_realtime:
         # ~60 s of walking: 0.05 m per step
         goal = (0.05 * opts.duration / 0.7, 0.05, 0.0)
-        report(f"real time, {opts.duration:.0f} s", run(True, goal, opts.duration, 0))
+        sched = "normal scheduler" if opts.normal_scheduler else "SCHED_FIFO"
+        report(f"real time, {opts.duration:.0f} s, {sched}",
+               run(True, goal, opts.duration, 0, opts.normal_scheduler))
     print("targets: 0 missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms")
     return 0
 

@@ -9,6 +9,7 @@ nao_hal:
                              # realtime: a wall-clock timer ticks every period
     publish_clock: true      # publish /clock (simulated time k*T, starting at 0)
     model_params: ""         # NAO model YAML (limits); "" = params/nao.yaml
+    sched_priority: 0        # 0: normal scheduler; 1..99: SCHED_FIFO (wpg demo --realtime: 30)
     # initial posture, contract joint order (RHipYawPitch ... LElbowRoll), rad; clamped to limits
     initial_posture: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                       0.0, 0.0, 0.0, 0.0, 0.0, 0.0,

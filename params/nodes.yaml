@@ -7,6 +7,23 @@
 # /diagnostics. With use_sim_time every node also takes a /clock callback per tick (~0.8 ms of
 # CPU each, bench/ros.py: 53 -> 61 lock-step ticks/s without). Set it true (-p use_sim_time:=true)
 # if you want /diagnostics in simulated time.
+# Every node also has sched_priority (default 0 = the normal scheduler; N in 1..99: its process
+# runs under SCHED_FIFO at N, for a real robot or a loaded machine; needs CAP_SYS_NICE or an
+# rtprio limit, else a WARN and normal scheduling).
+# wpg_demo: not a node; what `wpg demo --realtime` (and bench/ros.py) add as -p overrides.
+wpg_demo:
+  ros__parameters:
+    realtime:
+      nao_hal: {sched_priority: 30}
+      # the tick's chain highest; start_delay_ticks: stage 1's pre-roll (N_L + 2 samples)
+      # runs before the first command is due, not in the ticks after it; extra_lead 3: the
+      # stage-1 chain (lower priority) has 3 ticks to bring ZMP_real1 back to stage 2
+      preview_controller: {sched_priority: 25, start_delay_ticks: 50, extra_lead: 3}
+      pik_stage2: {sched_priority: 25}
+      pik_stage1: {sched_priority: 20}
+      head_tracker: {sched_priority: 20}
+      zmp_estimator: {sched_priority: 20}
+      footstep_planner: {sched_priority: 0}   # its A* worker thread stays under the normal scheduler
 footstep_planner:
   ros__parameters:
     use_sim_time: false
@@ -27,6 +44,8 @@ preview_controller:
     pattern_params: ""
     wait_for_graph: true     # start the pipeline only when every node of the suite is matched
     settle_time: 0.3         # s (wall) after the graph is complete, before the first sample
+    start_delay_ticks: 0     # sample 0 = this many ticks after the graph is complete (real time:
+                             # see wpg_demo.realtime; lock-step needs none)
     extra_lead: 1            # stage 1 runs N_L + 1 + extra_lead samples ahead of stage 2
 pik_stage1:
   ros__parameters:

@@ -113,3 +113,20 @@ def test_shutdown_ends_spin(ctx):
     assert not done.is_set()                        # spin blocks while nothing happens
     rclpy.shutdown(context=ctx)
     assert done.wait(5.0), "spin() did not return on shutdown"
+
+
+def test_pipeline_qos_gives_a_late_reader_the_samples_sent_before_it_matched(ctx):
+    # discovery is pairwise: on a loaded machine a pipeline reader can match after the first
+    # samples went out; PIPELINE (transient-local, keep-last 1000) must still deliver them
+    ex = LeanExecutor(context=ctx)
+    a = rclpy.create_node("late_writer", context=ctx)
+    pub = a.create_publisher(Int32, "/lean/late", PIPELINE)
+    for i in range(50):
+        pub.publish(Int32(data=i))
+    b = rclpy.create_node("late_reader", context=ctx)
+    got = []
+    b.create_subscription(Int32, "/lean/late", lambda m: got.append(m.data), PIPELINE)
+    ex.add_node(a)
+    ex.add_node(b)
+    _spin_until(ex, lambda: len(got) == 50)
+    assert got == list(range(50))

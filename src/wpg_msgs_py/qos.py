@@ -35,11 +35,13 @@ CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                    durability=DurabilityPolicy.VOLATILE)
 
 #: Internal per-sample streams between the suite's nodes (/wpg/stage1/*, /wpg/stage2/tasks,
-#: /wpg/gaze/target, /wpg/zmp/real_stage1): reliable, volatile, keep-last 1000, deep enough for
-#: the start-up burst of N_L + 2 stage-1 samples (a sample lost there would stall the pipeline).
+#: /wpg/gaze/target, /wpg/zmp/real_stage1): reliable, keep-last 1000, deep enough for the
+#: start-up burst of N_L + 2 stage-1 samples (a sample lost there would stall the pipeline),
+#: and transient-local: discovery is pairwise, so on a loaded machine a reader may match a
+#: writer after the first samples went out; it still gets them.
 PIPELINE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 PROFILES = {"latched": LATCHED, "goal": GOAL, "stream": STREAM, "clock": CLOCK,
             "pipeline": PIPELINE}

@@ -210,7 +210,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
     t_wall = time.monotonic()
     with ros_environment() as env, ProcessGroup(env, log_dir=out / "logs",
                                                 sigint_timeout=5.0) as procs:
-        names = start_suite(procs, hal_params=hal, node_params=node_params)
+        names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
         recorder = procs.start_node("wpg_ros.recorder", name="wpg_recorder",
                                     args=["--out", str(mcap_path), "--topics", *topics],
                                     params={"use_sim_time": True})

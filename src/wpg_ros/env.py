@@ -8,7 +8,9 @@ Each run gets its own ROS 2 graph on this machine:
   transports);
 * ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp`` (the only RMW the PyPI wheels ship);
 * ``ROS_DOMAIN_ID``: a domain of its own, picked in 1..101 from the pid and checked free on
-  this machine (see :func:`pick_domain_id`).
+  this machine (see :func:`pick_domain_id`);
+* ``OPENBLAS_NUM_THREADS=1``: the nodes are single-threaded numerics (BLAS worker threads of 7
+  processes would spin on 2 cores).
 
 Use :func:`ros_env` to get the environment for child processes, or the context manager
 :func:`ros_environment` to apply it to this process (it must be active before ``rclpy.init``).
@@ -105,6 +107,9 @@ def ros_env(domain_id: int | None = None, *, base: Mapping[str, str] | None = No
     if env["ROS_AUTOMATIC_DISCOVERY_RANGE"].upper() == "LOCALHOST":
         put("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
         put("FASTDDS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
+    # every node is one thread of numerics; OpenBLAS's worker threads (one per core) spin after
+    # each product and burn CPU the other processes of the suite need
+    put("OPENBLAS_NUM_THREADS", "1")
     if log_dir is not None:
         env["ROS_LOG_DIR"] = str(log_dir)
     return env

@@ -54,16 +54,34 @@ def node_factory(name: str, params_file=None, **kwargs):
     return lambda: cls(params_file, **kwargs)
 
 
+def realtime_overrides(params_file=None) -> dict[str, dict]:
+    """The ``-p`` overrides of each node in real time (``wpg_demo.realtime`` of the nodes
+    YAML: SCHED_FIFO priorities, the preview controller's start delay)."""
+    from .node_base import load_params_section
+
+    out: dict[str, dict] = {}
+    for key, value in load_params_section(params_file or NODES_PARAMS, "wpg_demo").items():
+        head, _, rest = key.partition(".")
+        if head == "realtime" and "." in rest:
+            node, _, param = rest.partition(".")
+            out.setdefault(node, {})[param] = value
+    return out
+
+
 def start_suite(procs, *, params_file=None, hal_params: Mapping | None = None,
-                node_params: Mapping[str, Mapping] | None = None, skip=()) -> list[str]:
+                node_params: Mapping[str, Mapping] | None = None, skip=(),
+                realtime: bool = False) -> list[str]:
     """Start every node of the suite in ``procs`` (a ProcessGroup), each its own process;
     ``params_file``: a nodes YAML passed as ``--params-file`` (overrides params/nodes.yaml);
-    ``hal_params``/``node_params``: ``-p`` overrides. Returns the node names."""
+    ``hal_params``/``node_params``: ``-p`` overrides; ``realtime``: each node also gets
+    :func:`realtime_overrides` (under those). Returns the node names."""
     names = []
+    extra = realtime_overrides(params_file) if realtime else {}
     for name, (module, argv) in NODES.items():
         if name in skip:
             continue
-        params = dict((node_params or {}).get(name, {}))
+        params = dict(extra.get(name, {}))
+        params.update((node_params or {}).get(name, {}))
         if name == "nao_hal":
             params = {**(hal_params or {}), **params}
         pf = params_file if name != "nao_hal" else None

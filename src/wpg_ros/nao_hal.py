@@ -20,7 +20,9 @@ Modes (parameter ``mode``):
   command for tick k arrives, or when the watchdog fires (then the posture is held). The
   controller can take as long as it needs per sample (up to the watchdog) and simulated time
   stays in step with it.
-* ``realtime``: a wall-clock timer ticks every T with the newest command.
+* ``realtime``: a wall-clock timer ticks every T with the newest command. A tick at which the
+  command answering the previous state has not arrived counts as a missed deadline
+  (``missed_deadlines`` in ``/diagnostics``; bench/ros.py).
 
 Run: ``python -m wpg_ros.nao_hal --ros-args --params-file params/nao_hal.yaml -p mode:=realtime``
 """
@@ -113,7 +115,9 @@ class NaoHal(WpgNode):
 
         self.tick = 0
         self.counters = {"rejected_commands": 0, "watchdog_events": 0, "clamped_commands": 0,
-                         "rate_limited_ticks": 0, "commands": 0}
+                         "rate_limited_ticks": 0, "commands": 0, "missed_deadlines": 0}
+        self._last_command_tick = -1                # newest command's sample (its stamp / T)
+        self.last_missed_tick = -1
         self._wall = time.monotonic
         self._last_command_wall: float | None = None
         self._last_tick_wall = self._wall()
@@ -155,6 +159,8 @@ class NaoHal(WpgNode):
         self.counters["commands"] += 1
         try:
             target = joint_positions(msg)
+            stamp = cdr.header_of(msg)[0]
+            self._last_command_tick = max(self._last_command_tick, round(stamp / self.period_ns))
             self._error = None
         except ValueError as exc:
             self.counters["rejected_commands"] += 1
@@ -169,6 +175,11 @@ class NaoHal(WpgNode):
             self._step(None, watchdog=True)
 
     def _on_realtime_timer(self) -> None:
+        # deadline: the command answering the state of this tick came within the period
+        if self.publish_clock and self._last_command_tick >= 0 and (
+                self._last_command_tick < self.tick):
+            self.counters["missed_deadlines"] += 1
+            self.last_missed_tick = self.tick
         watchdog = self._watchdog_expired()
         self._step(None if watchdog else self._target, watchdog=watchdog)
 
@@ -202,7 +213,8 @@ class NaoHal(WpgNode):
         self.pub_sensors.publish(self.backend.sensors(), stamp)
 
     def _report(self, result: FilterResult, watchdog: bool) -> None:
-        values = dict(self.counters, tick=self.tick, sim_time=f"{self.sim_time_ns * 1e-9:.3f}")
+        values = dict(self.counters, tick=self.tick, sim_time=f"{self.sim_time_ns * 1e-9:.3f}",
+                      last_missed_tick=self.last_missed_tick)
         if self._error is not None:
             self.diagnostics.update("ERROR", self._error, **values)
         elif watchdog:

@@ -10,6 +10,9 @@
 * ``use_sim_time``: rclpy declares it on every node; pass ``-p use_sim_time:=true`` and the
   node clock follows ``/clock`` (stamps from :meth:`WpgNode.now_msg`).
 * :func:`run_node` -- init, spin, clean shutdown on Ctrl-C / SIGTERM.
+* ``sched_priority`` (every node, default 0): > 0 runs the node's process under SCHED_FIFO at
+  that priority (:func:`set_realtime_priority`); ``wpg demo --realtime`` sets it from
+  ``params/nodes.yaml`` ``wpg_demo.realtime_priorities``.
 """
 
 from __future__ import annotations
@@ -110,6 +113,29 @@ class Diagnostics:
         self._pub.publish(msg)
 
 
+#: every wpg node's scheduling parameter: 0 = the normal scheduler, N > 0 = SCHED_FIFO at N
+SCHED_PARAM = "sched_priority"
+
+
+def set_realtime_priority(priority: int) -> str:
+    """Run every thread of this process (rclpy's, Fast DDS's) under SCHED_FIFO at ``priority``
+    (1–99; 0: leave the normal scheduler). A 100 Hz controller on a loaded machine needs it:
+    under the normal scheduler a tick's chain of nodes waits behind whatever else runs
+    (bench/ros.py). Returns '' or, when the system refuses (no CAP_SYS_NICE / rtprio limit),
+    a one-line note; the node then runs with normal scheduling."""
+    if priority <= 0:
+        return ""
+    if not hasattr(os, "sched_setscheduler") or priority > 99:
+        return f"{SCHED_PARAM} {priority}: SCHED_FIFO 1-99 only on Linux; normal scheduling"
+    try:
+        for tid in os.listdir("/proc/self/task"):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError) as exc:
+        return (f"{SCHED_PARAM} {priority}: SCHED_FIFO refused ({exc.strerror or exc}; needs "
+                "CAP_SYS_NICE or an rtprio limit); normal scheduling")
+    return ""
+
+
 class WpgNode(Node):
     """rclpy Node with YAML-declared parameters, contract-topic helpers and diagnostics."""
 
@@ -120,6 +146,11 @@ class WpgNode(Node):
         if params_file is not None:
             self.params = self.declare_from_yaml(params_file, section or node_name)
         self.diagnostics = Diagnostics(self, hardware_id=hardware_id)
+        if SCHED_PARAM not in self.params:
+            self.params[SCHED_PARAM] = self.declare_parameter(SCHED_PARAM, 0).value
+        self.sched_note = set_realtime_priority(int(self.params[SCHED_PARAM]))
+        if self.sched_note:
+            self.diagnostics.update("WARN", self.sched_note)
 
     def declare_from_yaml(self, path: str | Path, section: str) -> dict[str, Any]:
         """Declare every parameter of ``section`` (YAML value = default); return the values.

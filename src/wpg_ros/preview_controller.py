@@ -3,7 +3,9 @@
 Ticks on ``/joint_states`` (nao_hal publishes one per tick, lock-step or real time). The
 pipeline starts on the first tick after the whole suite is on the graph (``wait_for_graph``):
 that tick's stamp is sample 0's time. At start-up it pre-rolls stage-1 samples 0 … lead
-(lead = N_L + 1), then at tick k it computes stage-1 sample k + lead. For every stage-1 sample j
+(lead = N_L + 1), then at tick k it computes stage-1 sample k + lead. With
+``start_delay_ticks`` D, sample 0 is D ticks after that first tick and the pre-roll is spread
+over them (real time: the first command is then due when stage 1 is ready). For every stage-1 sample j
 it publishes ``/wpg/stage1/tasks`` (j). (lead = N_L + 1 + ``extra_lead``: with 1, stage 2 of
 tick k only needs the stage-1 chain of tick k − 1, which runs while the tick's command is made.) ``/wpg/zmp/real_stage1`` (from zmp_estimator) feeds stage
 2; when stage 2 is ready for sample k it publishes ``/wpg/stage2/tasks`` and, for that sample,
@@ -59,6 +61,14 @@ def plan_from_footsteps(msg, stance=None):
     return FootstepPlan(initial=initial, steps=steps)
 
 
+def stage1_frontier(k: int, lead: int, start_delay: int) -> int:
+    """Last stage-1 sample due at tick k (sample k of stage 2): k + lead, and during a start
+    delay (k < 0, k >= -start_delay) the pre-roll of samples 0 ... lead spread evenly over it."""
+    if k >= 0 or start_delay <= 0:
+        return k + lead
+    return min(k + lead, (lead + 1) * (start_delay + k + 1) // start_delay - 1)
+
+
 class PreviewControllerNode(WpgNode):
     def __init__(self, params_file=NODES_PARAMS, **kwargs):
         super().__init__("preview_controller", params_file=params_file,
@@ -76,6 +86,9 @@ class PreviewControllerNode(WpgNode):
         self.lead = self.online.lead + int(self.params["extra_lead"])
         self.wait_for_graph = bool(self.params["wait_for_graph"])
         self.settle = float(self.params["settle_time"])
+        self.start_delay = int(self.params["start_delay_ticks"])
+        if self.start_delay < 0:
+            raise ValueError(f"start_delay_ticks must be >= 0, got {self.start_delay}")
         self.t0: int | None = None           # tick of sample 0
         self.tick: int | None = None         # latest tick seen
         self._graph_since: float | None = None
@@ -119,13 +132,13 @@ class PreviewControllerNode(WpgNode):
         if self.t0 is None:
             if not self._graph_complete():
                 return
-            self.t0 = self.tick
+            self.t0 = self.tick + self.start_delay
             self.diagnostics.update("OK", "standing", t0=self.t0)
             if self._pending_plan is not None:
                 self._apply_plan(self._pending_plan)
         k = self.tick - self.t0
         self._stage2()           # first: only needs stage-1 samples of earlier ticks
-        while self.online.k1 <= k + self.lead:
+        while self.online.k1 <= stage1_frontier(k, self.lead, self.start_delay):
             self._stage1()
         self._stage2()
 
@@ -139,7 +152,7 @@ class PreviewControllerNode(WpgNode):
     def _stage2(self) -> None:
         if self.t0 is None:
             return
-        k_max = self.tick - self.t0
+        k_max = self.tick - self.t0           # < 0 during the start delay: no command yet
         while self.online.k2 <= k_max and self.online.stage2_ready():
             s = self.online.next_stage2()
             j = s.targets.k
