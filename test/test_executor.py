@@ -76,8 +76,9 @@ def test_timer_guard_condition_and_async_callback(ctx):
     node.destroy_timer(async_timer)
     ex.spin_once(timeout_sec=0.0)                   # runs the last coroutine still pending
     assert woken == [threading.get_ident()]         # the callback ran in the spinning thread
-    periods = [b - a for a, b in zip(ticks, ticks[1:])]
-    assert min(periods) > 0.005                     # a 10 ms timer is not called twice per period
+    # a 10 ms timer is called once per period (a late call may be followed closely by the next
+    # on schedule, so count calls against elapsed periods rather than look at gaps)
+    assert len(ticks) - 1 <= (ticks[-1] - ticks[0]) / 0.01 + 1
 
 
 def test_service_call_resolves_its_future(ctx):
