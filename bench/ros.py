@@ -3,12 +3,15 @@
     .venv/bin/python bench/ros.py [--duration 60] [--lockstep-samples 400]
 
 1. lock-step: throughput (ticks/s of simulated time), CPU ms per tick per process;
-2. real time (nao_hal's 100 Hz wall timer) for ``--duration`` s of walking, the nodes under
-   SCHED_FIFO (params/nodes.yaml ``wpg_demo.realtime_priorities``; ``--normal-scheduler``
-   without): goal -> first /joint_commands and goal -> /wpg/footsteps latency, missed deadlines
-   (at the probe: a command for tick k seen after nao_hal's state of tick k + 1, i.e. later
-   than T; and as nao_hal counts them), p50/p99 of each node's work per sample (the nodes' own
-   TickTimer, from /diagnostics), CPU per tick.
+2. real time (nao_hal's 100 Hz wall timer) for ``--duration`` s of walking, with the overrides
+   ``wpg demo --realtime`` gives (params/nodes.yaml ``wpg_demo.realtime``: SCHED_FIFO
+   priorities, a start delay for stage 1's pre-roll, the command of tick k + 1 made at tick k;
+   ``--normal-scheduler``: without the priorities): goal -> first /joint_commands and goal ->
+   /wpg/footsteps latency, missed deadlines (at the probe: a command for tick k seen after
+   nao_hal's state of tick k + 1; and as nao_hal counts them: a tick without its command),
+   latency from the state a command is made on to the command, p50/p99 of each node's work per
+   sample (the nodes' own TickTimer, from /diagnostics), CPU per tick, and the CPU time the
+   hypervisor took from this VM (steal) meanwhile.
 
 Targets (issue 4): zero missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms
 after the goal, on a 2-core machine. The machine is shared: the load average is printed.
@@ -35,6 +38,13 @@ def _cpu(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _steal_s() -> float:
+    """CPU time the hypervisor took from this VM's CPUs (all CPUs, /proc/stat), in s."""
+    with open("/proc/stat") as f:
+        fields = f.readline().split()
+    return int(fields[8]) / os.sysconf("SC_CLK_TCK") if len(fields) > 8 else 0.0
+
+
 def run(realtime: bool, goal, duration: float, samples: int,
         normal_scheduler: bool = False) -> dict:
     from ros_helpers import ros_graph
@@ -42,7 +52,7 @@ def run(realtime: bool, goal, duration: float, samples: int,
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
                                     JOINT_STATES, LANDMARK)
-    from wpg_ros.launch import SUITE, start_suite
+    from wpg_ros.launch import SUITE, realtime_overrides, start_suite
     from wpg_ros.pipeline import sample_index
 
     T_NS = 10_000_000
@@ -54,9 +64,14 @@ def run(realtime: bool, goal, duration: float, samples: int,
         probe.executor.remove_node(probe.node)
         probe.executor = LeanExecutor(context=probe.context)
         probe.executor.add_node(probe.node)
+        # real time: the overrides of params/nodes.yaml wpg_demo.realtime, as wpg demo gives them
+        # (--normal-scheduler: without their SCHED_FIFO priorities)
+        plain = {n: {"sched_priority": 0} for n in SUITE} if normal_scheduler else None
         start_suite(procs, hal_params={"mode": "realtime" if realtime else "lockstep",
                                        "watchdog_periods": 3 if realtime else 100},
-                    realtime=realtime and not normal_scheduler)
+                    realtime=realtime, node_params=plain)
+        lead = (int(realtime_overrides().get("preview_controller", {}).get("command_lead", 0))
+                if realtime else 0)             # command k is made on the state of tick k - lead
         cmd_t: dict[int, float] = {}
         state_t: dict[int, float] = {}
         plan_t: list[float] = []
@@ -98,8 +113,9 @@ def run(realtime: bool, goal, duration: float, samples: int,
                                                  - t_goal)
         probe.spin_until(lambda: bool(plan_t), what="/wpg/footsteps")
         out["goal_to_plan_ms"] = 1e3 * (plan_t[0] - t_goal)
-        if realtime and not normal_scheduler:
-            # the probe above the nodes, so its stamps are when messages arrive
+        if realtime and not normal_scheduler and os.environ.get("WPG_BENCH_PROBE_FIFO"):
+            # the probe above the nodes, so its stamps are when messages arrive (it then takes
+            # ~6 messages per tick of CPU from the nodes: off by default, nao_hal counts misses)
             from wpg_ros.node_base import set_realtime_priority
 
             note = set_realtime_priority(40)
@@ -108,6 +124,7 @@ def run(realtime: bool, goal, duration: float, samples: int,
         c0 = {p.name: _cpu(p.pid) for p in procs.processes}
         k0, w0 = max(cmd_t), time.monotonic()
         hal0 = dict(hal)
+        steal0 = _steal_s()
         if realtime:
             probe.spin_until(lambda: time.monotonic() - w0 > duration, timeout=duration + 30,
                              what=f"{duration} s of walking")
@@ -115,6 +132,7 @@ def run(realtime: bool, goal, duration: float, samples: int,
             probe.spin_until(lambda: max(cmd_t) - k0 >= samples, timeout=600,
                              what=f"{samples} samples")
         wall = time.monotonic() - w0
+        out["steal_ms_per_s"] = 1e3 * (_steal_s() - steal0) / wall
         ticks = max(cmd_t) - k0
         out["ticks"] = ticks
         out["ticks_per_s"] = ticks / wall
@@ -124,7 +142,8 @@ def run(realtime: bool, goal, duration: float, samples: int,
         missed = sum(1 for k in ks if k + 1 in state_t and cmd_t[k] > state_t[k + 1])
         absent = sum(1 for k in range(k0, max(cmd_t)) if k not in cmd_t)
         out["missed_deadlines"] = missed + absent
-        lat = np.array([1e3 * (cmd_t[k] - state_t[k]) for k in ks if k in state_t])
+        lat = np.array([1e3 * (cmd_t[k] - state_t[k - lead]) for k in ks if k - lead in state_t])
+        out["command_lead"] = lead
         out["tick_latency_ms"] = {"p50": float(np.percentile(lat, 50)),
                                   "p99": float(np.percentile(lat, 99))} if lat.size else {}
         try:
@@ -152,7 +171,7 @@ def report(label: str, r: dict) -> None:
           f"{r['goal_to_first_command_ms']:.1f} ms; goal -> /wpg/footsteps "
           f"{r['goal_to_plan_ms']:.1f} ms")
     print(f"  {r['ticks']} ticks, {r['ticks_per_s']:.1f} ticks/s; missed deadlines "
-          f"{r['missed_deadlines']}; tick latency (state k -> command k) "
+          f"{r['missed_deadlines']}; latency state k -> command k + {r['command_lead']} "
           + ", ".join(f"{k} {v:.1f} ms" for k, v in r["tick_latency_ms"].items()))
     if "hal_missed_deadlines" in r:
         print(f"  nao_hal: {r['hal_missed_deadlines']} of {r['hal_ticks']} ticks without the "
@@ -161,7 +180,8 @@ def report(label: str, r: dict) -> None:
         f"{n} p50 {v['tick_ms_p50']:.2f} / p99 {v['tick_ms_p99']:.2f} ms"
         for n, v in r["node_tick_ms"].items()))
     print("  CPU per tick: " + ", ".join(f"{n} {v:.1f} ms" for n, v in
-                                         r["cpu_ms_per_tick"].items()))
+                                         r["cpu_ms_per_tick"].items())
+          + f"; CPU stolen by the hypervisor {r['steal_ms_per_s']:.0f} ms/s")
 
 
 def main() -> int:

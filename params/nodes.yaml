@@ -16,9 +16,11 @@ wpg_demo:
     realtime:
       nao_hal: {sched_priority: 30}
       # the tick's chain highest; start_delay_ticks: stage 1's pre-roll (N_L + 2 samples)
-      # runs before the first command is due, not in the ticks after it; extra_lead 3: the
-      # stage-1 chain (lower priority) has 3 ticks to bring ZMP_real1 back to stage 2
-      preview_controller: {sched_priority: 25, start_delay_ticks: 50, extra_lead: 3}
+      # runs before the first command is due, not in the ticks after it; command_lead 1: the
+      # command of tick k + 1 is made at tick k (nao_hal keeps it for its tick), so the chain
+      # has a period of slack; extra_lead 3: the stage-1 chain (lower priority) has 2 ticks
+      preview_controller: {sched_priority: 25, start_delay_ticks: 50, command_lead: 1,
+                           extra_lead: 3}
       pik_stage2: {sched_priority: 25}
       pik_stage1: {sched_priority: 20}
       head_tracker: {sched_priority: 20}
@@ -46,6 +48,8 @@ preview_controller:
     settle_time: 0.3         # s (wall) after the graph is complete, before the first sample
     start_delay_ticks: 0     # sample 0 = this many ticks after the graph is complete (real time:
                              # see wpg_demo.realtime; lock-step needs none)
+    command_lead: 0          # at tick k, stage 2 (the joint command) runs to sample k + this
+                             # (<= extra_lead - 1; real time: see wpg_demo.realtime)
     extra_lead: 1            # stage 1 runs N_L + 1 + extra_lead samples ahead of stage 2
 pik_stage1:
   ros__parameters:

@@ -15,7 +15,7 @@ from rclpy.parameter import Parameter
 from wpg_msgs_py.convert import joint_state_cdr
 from wpg_ros.env import ros_environment
 from wpg_ros.launch import SUITE, realtime_overrides
-from wpg_ros.preview_controller import stage1_frontier
+from wpg_ros.preview_controller import PREROLL_SETTLE_TICKS, stage1_frontier
 
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 
@@ -29,7 +29,11 @@ def test_preroll_is_spread_over_the_start_delay_and_ends_where_it_would(lead, de
     assert all(b >= a for a, b in zip(f, f[1:]))           # never backwards
     assert all(x <= k + lead for x, k in zip(f, ks))       # never beyond the normal frontier
     per_tick = np.diff([-1] + f[:delay])                   # new stage-1 samples per tick
-    assert per_tick.max() <= math.ceil((lead + 1) / delay) + 1
+    spread = delay - min(delay - 1, PREROLL_SETTLE_TICKS)
+    assert per_tick.max() <= math.ceil((lead + 1) / spread) + 1
+    # the last ticks of the delay at the normal frontier (the chain's slack when stage 2 starts)
+    settle = min(delay - 1, PREROLL_SETTLE_TICKS)
+    assert [f[delay - i] for i in range(1, settle + 1)] == [lead - i for i in range(1, settle + 1)]
     assert stage1_frontier(-3, lead, 0) == lead - 3        # no delay: the plain frontier
 
 
@@ -117,6 +121,17 @@ def test_nao_hal_counts_a_tick_whose_command_did_not_come():
             assert hal.last_missed_tick == hal.tick - 1
             answer()
             hal._on_realtime_timer()
+            assert hal.counters["missed_deadlines"] == 2
+            # a command made ahead (preview_controller's command_lead) waits for its own tick
+            # and arrives in time; the tick in between still applies its own command
+            lo, hi = hal.filter.lower, hal.filter.upper      # (some limits are at 0)
+            now, ahead = np.clip(np.full(22, 0.01), lo, hi), np.clip(np.full(22, 0.02), lo, hi)
+            hal._on_command(joint_state_cdr(ahead, (hal.tick + 1) * T))
+            hal._on_command(joint_state_cdr(now, hal.tick * T))
+            hal._on_realtime_timer()
+            np.testing.assert_allclose(hal.filter.last_sent, now)
+            hal._on_realtime_timer()
+            np.testing.assert_allclose(hal.filter.last_sent, ahead)
             assert hal.counters["missed_deadlines"] == 2
             hal.destroy_node()
         finally:

@@ -20,9 +20,12 @@ Modes (parameter ``mode``):
   command for tick k arrives, or when the watchdog fires (then the posture is held). The
   controller can take as long as it needs per sample (up to the watchdog) and simulated time
   stays in step with it.
-* ``realtime``: a wall-clock timer ticks every T with the newest command. A tick at which the
-  command answering the previous state has not arrived counts as a missed deadline
-  (``missed_deadlines`` in ``/diagnostics``; bench/ros.py).
+* ``realtime``: a wall-clock timer ticks every T with the command for that tick: a command
+  stamped for a later tick (a controller computing ahead, preview_controller's
+  ``command_lead``) waits for its tick, any other (stamped now, late, or unstamped) is the
+  newest and applies at the next tick. A tick at which the command answering the previous state
+  has not arrived counts as a missed deadline (``missed_deadlines`` in ``/diagnostics``;
+  bench/ros.py).
 
 Run: ``python -m wpg_ros.nao_hal --ros-args --params-file params/nao_hal.yaml -p mode:=realtime``
 """
@@ -118,6 +121,7 @@ class NaoHal(WpgNode):
                          "rate_limited_ticks": 0, "commands": 0, "missed_deadlines": 0}
         self._last_command_tick = -1                # newest command's sample (its stamp / T)
         self.last_missed_tick = -1
+        self._ahead: dict[int, np.ndarray] = {}     # realtime: commands for later ticks
         self._wall = time.monotonic
         self._last_command_wall: float | None = None
         self._last_tick_wall = self._wall()
@@ -159,22 +163,32 @@ class NaoHal(WpgNode):
         self.counters["commands"] += 1
         try:
             target = joint_positions(msg)
-            stamp = cdr.header_of(msg)[0]
-            self._last_command_tick = max(self._last_command_tick, round(stamp / self.period_ns))
+            k = round(cdr.header_of(msg)[0] / self.period_ns)    # the tick it is for
+            self._last_command_tick = max(self._last_command_tick, k)
             self._error = None
         except ValueError as exc:
             self.counters["rejected_commands"] += 1
             self._error = f"refused /joint_commands: {exc}; holding the last safe command"
-            target = None
-        self._target = target  # None after a refused command: hold
+            target, k = None, None
         if self.mode == "lockstep":
+            self._target = target
             self._step(target, watchdog=False)
+        elif target is not None and self.publish_clock and k > self.tick:
+            self._ahead[k] = target   # computed ahead (command_lead): kept for its own tick
+        else:
+            self._target = target     # for this tick (or unstamped): the next tick applies it;
+                                      # None after a refused command: hold
 
     def _on_watchdog_timer(self) -> None:
         if self._watchdog_expired():
             self._step(None, watchdog=True)
 
     def _on_realtime_timer(self) -> None:
+        if self._ahead:
+            if self.tick in self._ahead:
+                self._target = self._ahead.pop(self.tick)
+            for old in [j for j in self._ahead if j < self.tick]:
+                del self._ahead[old]
         # deadline: the command answering the state of this tick came within the period
         if self.publish_clock and self._last_command_tick >= 0 and (
                 self._last_command_tick < self.tick):

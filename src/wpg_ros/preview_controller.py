@@ -61,12 +61,20 @@ def plan_from_footsteps(msg, stance=None):
     return FootstepPlan(initial=initial, steps=steps)
 
 
+#: the last ticks of a start delay run at the normal frontier: the stage-1 chain then has its
+#: usual slack when the first commands are made
+PREROLL_SETTLE_TICKS = 4
+
+
 def stage1_frontier(k: int, lead: int, start_delay: int) -> int:
     """Last stage-1 sample due at tick k (sample k of stage 2): k + lead, and during a start
-    delay (k < 0, k >= -start_delay) the pre-roll of samples 0 ... lead spread evenly over it."""
+    delay (k < 0, k >= -start_delay) the pre-roll of samples 0 ... lead spread evenly over its
+    first ticks (all but PREROLL_SETTLE_TICKS). Never beyond k + lead: the footstep planner
+    takes tick + lead as the frontier."""
     if k >= 0 or start_delay <= 0:
         return k + lead
-    return min(k + lead, (lead + 1) * (start_delay + k + 1) // start_delay - 1)
+    spread = start_delay - min(start_delay - 1, PREROLL_SETTLE_TICKS)
+    return min(k + lead, (lead + 1) * (start_delay + k + 1) // spread - 1)
 
 
 class PreviewControllerNode(WpgNode):
@@ -86,6 +94,10 @@ class PreviewControllerNode(WpgNode):
         self.lead = self.online.lead + int(self.params["extra_lead"])
         self.wait_for_graph = bool(self.params["wait_for_graph"])
         self.settle = float(self.params["settle_time"])
+        self.command_lead = int(self.params["command_lead"])
+        if not 0 <= self.command_lead <= int(self.params["extra_lead"]) - 1:
+            raise ValueError(f"command_lead must be in 0 ... extra_lead - 1 (stage 2 needs the "
+                             f"stage-1 chain one tick ahead), got {self.command_lead}")
         self.start_delay = int(self.params["start_delay_ticks"])
         if self.start_delay < 0:
             raise ValueError(f"start_delay_ticks must be >= 0, got {self.start_delay}")
@@ -152,7 +164,9 @@ class PreviewControllerNode(WpgNode):
     def _stage2(self) -> None:
         if self.t0 is None:
             return
-        k_max = self.tick - self.t0           # < 0 during the start delay: no command yet
+        # < 0 during the start delay: no command yet; command_lead: the commands of the next
+        # ticks too (the pattern does not depend on the measured state, so nothing is lost)
+        k_max = self.tick - self.t0 + self.command_lead
         while self.online.k2 <= k_max and self.online.stage2_ready():
             s = self.online.next_stage2()
             j = s.targets.k
