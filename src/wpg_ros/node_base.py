@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import time
@@ -209,6 +210,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     profile = _profiler()
     try:
         node = factory()
+        # everything built so far (models, modules, solvers) lives as long as the process: out
+        # of the cyclic GC's reach, a full collection takes ~0 ms instead of 13-23 ms (pik node)
+        gc.freeze()
         if profile is not None:
             profile.enable()
         spin(node)  # wpg_ros.executor.LeanExecutor: rclpy's executor costs ~1 ms per message

@@ -63,7 +63,7 @@ def plan_from_footsteps(msg, stance=None):
 
 #: the last ticks of a start delay run at the normal frontier: the stage-1 chain then has its
 #: usual slack when the first commands are made
-PREROLL_SETTLE_TICKS = 4
+PREROLL_SETTLE_TICKS = 10
 
 
 def stage1_frontier(k: int, lead: int, start_delay: int) -> int:
