@@ -138,7 +138,11 @@ def test_recorder_process_writes_mcap(tmp_path):
         states = probe.subscribe(JOINT_STATES)
         procs.wait_for_nodes(["/nao_hal", "/wpg_recorder"], timeout=20, node=probe.node)
         diags = probe.subscribe(DIAGNOSTICS)   # nao_hal's 1 Hz status: two, so one is recorded
-        probe.spin_until(lambda: len(states) > 20 and len(diags) >= 2,
+        node = probe.node                      # the recorder on the graph of both topics, then
+        probe.spin_until(lambda: node.count_subscribers("/joint_states") >= 2
+                         and node.count_subscribers("/diagnostics") >= 2, what="the recorder")
+        base = len(states)                     # 20 states and 2 statuses more (it has matched)
+        probe.spin_until(lambda: len(states) > base + 20 and len(diags) >= 2,
                          what="20 /joint_states and 2 /diagnostics")
         assert rec.stop() == 0, rec.output_tail()
     info = channel_info(out)
