@@ -132,6 +132,7 @@ def run(realtime: bool, goal, duration: float, samples: int,
             probe.spin_until(lambda: max(cmd_t) - k0 >= samples, timeout=600,
                              what=f"{samples} samples")
         wall = time.monotonic() - w0
+        hal1 = dict(hal)                  # the HAL's counters at the end of the window
         out["steal_ms_per_s"] = 1e3 * (_steal_s() - steal0) / wall
         ticks = max(cmd_t) - k0
         out["ticks"] = ticks
@@ -152,10 +153,10 @@ def run(realtime: bool, goal, duration: float, samples: int,
             pass                      # a node in fault or WARN reports no timings
         out["node_tick_ms"] = {n: {k: float(v[k]) for k in ("tick_ms_p50", "tick_ms_p99")}
                                for n, v in sorted(diags.items())}
-        if realtime and hal and hal0:   # nao_hal's own count (1 Hz status: window +- 1 s)
-            out["hal_missed_deadlines"] = (int(hal["missed_deadlines"])
+        if realtime and hal1 and hal0:  # nao_hal's own count (1 Hz status: window +- 1 s)
+            out["hal_missed_deadlines"] = (int(hal1["missed_deadlines"])
                                            - int(hal0["missed_deadlines"]))
-            out["hal_ticks"] = int(hal["tick"]) - int(hal0["tick"])
+            out["hal_ticks"] = int(hal1["tick"]) - int(hal0["tick"])
     if realtime and not normal_scheduler and hasattr(os, "sched_setscheduler"):
         for tid in os.listdir("/proc/self/task"):          # back to the normal scheduler
             try:
