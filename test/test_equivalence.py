@@ -73,3 +73,20 @@ def test_suite_joint_commands_equal_wpg_generate(footsteps_run, offline):  # noq
     assert online.shape == offline.final.q[:, 7:].shape
     err = np.abs(online - offline.final.q[:, 7:]).max()
     assert err < 1e-6, f"max |online - offline| = {err:.3g} rad"
+
+
+def test_realtime_suite_gives_the_same_joint_commands(offline, tmp_path):
+    """``wpg demo --realtime`` (wall-clock ticks, SCHED_FIFO, the command of tick k + 1 made at
+    tick k, the pre-roll spread over a start delay) computes the same walk: the pattern is
+    feed-forward, so how late or early a command is made cannot change it."""
+    from suite_runs import BAGS, assert_commands_safe, bag_inputs
+    from wpg_core.model import NaoModel
+    from wpg_ros.demo import recorded_walk, run_suite
+
+    footsteps, _, landmark = bag_inputs(BAGS / "footsteps_short.mcap")
+    run_suite(tmp_path, footsteps=footsteps, landmark=landmark, quiet=True, realtime=True)
+    online = commands_from_plan_start(tmp_path / "run.mcap")
+    assert online.shape == offline.final.q[:, 7:].shape
+    err = np.abs(online - offline.final.q[:, 7:]).max()
+    assert err < 1e-6, f"max |realtime - offline| = {err:.3g} rad"
+    assert_commands_safe(recorded_walk(tmp_path / "run.mcap")[0]["/joint_commands"], NaoModel())
