@@ -141,9 +141,11 @@ def test_recorder_process_writes_mcap(tmp_path):
         node = probe.node                      # the recorder on the graph of both topics, then
         probe.spin_until(lambda: node.count_subscribers("/joint_states") >= 2
                          and node.count_subscribers("/diagnostics") >= 2, what="the recorder")
-        base = len(states)                     # 20 states and 2 statuses more (it has matched)
-        probe.spin_until(lambda: len(states) > base + 20 and len(diags) >= 2,
-                         what="20 /joint_states and 2 /diagnostics")
+        # on the graph is not yet matched with nao_hal's writer (discovery is pairwise, slower on
+        # a loaded machine): 3 s of states more, and 2 statuses
+        base = len(states)
+        probe.spin_until(lambda: len(states) > base + 300 and len(diags) >= 2,
+                         what="300 /joint_states and 2 /diagnostics")
         assert rec.stop() == 0, rec.output_tail()
     info = channel_info(out)
     assert info["/joint_states"]["count"] > 0 and info["/diagnostics"]["count"] > 0
