@@ -402,3 +402,9 @@ def test_polygon_clearance_test_agrees_with_exact_distance():
                     assert bool(g) == (d >= need), (shape, d, need)
                     outcomes.add(bool(g))
     assert outcomes == {True, False}
+
+
+def test_planner_config_defaults_are_the_parameter_file():
+    from wpg_core.planner import PlannerConfig, load_planner_config
+
+    assert PlannerConfig() == load_planner_config()

@@ -100,9 +100,9 @@ class PlannerLimits:
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """params/planner.yaml, typed."""
+    """params/planner.yaml, typed (the defaults are that file's values)."""
 
-    step_x: tuple = (-0.03, 0.06, 7)
+    step_x: tuple = (-0.03, 0.06, 4)
     step_y: tuple = (0.10, 0.14, 3)
     step_theta: tuple = (-0.15, 0.45, 5)
     separation: float = 0.1
@@ -112,9 +112,9 @@ class PlannerConfig:
     head_yaw_range: float | None = None
     heuristic_weight: float = 2.0
     heuristic_slack: float = 1.05
-    estimate_weight: float = 0.8
+    estimate_weight: float = 1.0
     max_expansions: int = 30000
-    resolution: tuple = (0.01, 0.01, 0.05)
+    resolution: tuple = (0.02, 0.02, 0.1)
     grid_resolution: float = 0.04
     grid_pad: float = 0.8
     sole_disks: int = 2
