@@ -113,14 +113,6 @@ def run(realtime: bool, goal, duration: float, samples: int,
                                                  - t_goal)
         probe.spin_until(lambda: bool(plan_t), what="/wpg/footsteps")
         out["goal_to_plan_ms"] = 1e3 * (plan_t[0] - t_goal)
-        if realtime and not normal_scheduler and os.environ.get("WPG_BENCH_PROBE_FIFO"):
-            # the probe above the nodes, so its stamps are when messages arrive (it then takes
-            # ~6 messages per tick of CPU from the nodes: off by default, nao_hal counts misses)
-            from wpg_ros.node_base import set_realtime_priority
-
-            note = set_realtime_priority(40)
-            if note:
-                print(f"  probe: {note}")
         c0 = {p.name: _cpu(p.pid) for p in procs.processes}
         k0, w0 = max(cmd_t), time.monotonic()
         hal0 = dict(hal)
@@ -157,12 +149,6 @@ def run(realtime: bool, goal, duration: float, samples: int,
             out["hal_missed_deadlines"] = (int(hal1["missed_deadlines"])
                                            - int(hal0["missed_deadlines"]))
             out["hal_ticks"] = int(hal1["tick"]) - int(hal0["tick"])
-    if realtime and not normal_scheduler and hasattr(os, "sched_setscheduler"):
-        for tid in os.listdir("/proc/self/task"):          # back to the normal scheduler
-            try:
-                os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
-            except OSError:
-                pass
     return out
 
 

@@ -187,3 +187,34 @@ def test_params_from_yaml_with_overrides():
             node.destroy_node()
         finally:
             ctx.try_shutdown()
+
+
+def test_diagnostics_publish_level_changes_at_once_and_throttle_chatty_messages():
+    """A status whose message changes every tick (nao_hal's rate-limited joints) must not
+    publish and log at 100 Hz; a new level, or an ERROR, goes out at once."""
+    with wenv.ros_environment(force=True) as env:
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+        try:
+            node = rclpy.create_node("diag_throttle", context=ctx)
+            now = [0.0]
+            from wpg_ros.node_base import Diagnostics
+
+            d = Diagnostics(node, period=1000.0, min_interval=0.5, clock=lambda: now[0])
+            sent = []
+            d.publish = lambda: sent.append((d.level, d.message))
+            d.update("OK", "a")                       # message change at t = 0: out
+            for i in range(50):                       # 50 new WARN messages within 0.49 s
+                now[0] = 0.01 * i
+                d.update("WARN", f"joints {i}")
+            assert sent == [(b"\x00", "a"), (b"\x01", "joints 0")]   # the level change only
+            now[0] = 0.6
+            d.update("WARN", "joints 99")              # 0.5 s later: the new message goes out
+            d.update("ERROR", "e1")                    # a new level: at once
+            d.update("ERROR", "e2")                    # an ERROR message: at once
+            assert sent[2:] == [(b"\x01", "joints 99"), (b"\x02", "e1"), (b"\x02", "e2")]
+            d.update("ERROR", "e2")                    # no change: nothing
+            assert len(sent) == 5 and d.message == "e2"
+            node.destroy_node()
+        finally:
+            ctx.try_shutdown()

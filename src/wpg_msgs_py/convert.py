@@ -113,14 +113,6 @@ def point_from_msg(msg: PointStamped | Point) -> np.ndarray:
     return _finite_vector([p.x, p.y, p.z], 3, "point")
 
 
-def stamped_point(msg: PointStamped | bytes) -> tuple[int, np.ndarray]:
-    """(stamp ns, point (3,), checked finite) of a PointStamped or its CDR bytes (raw=True)."""
-    if isinstance(msg, RAW):
-        stamp, _frame, p = cdr.point_stamped_from(msg)
-        return stamp, _finite_vector(p, 3, "point")
-    return time_to_ns(msg.header.stamp), point_from_msg(msg)
-
-
 # --------------------------------------------------------------------------- poses
 
 def yaw_quaternion(theta: float) -> Quaternion:

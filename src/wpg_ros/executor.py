@@ -9,8 +9,8 @@ of CPU per message, most of a node's budget at 100 Hz (bench/ros.py).
 
 ``LeanExecutor`` keeps rclpy's semantics for a single thread and drops the bookkeeping:
 
-* the entity lists, the pointer -> entity maps and the ``WaitSet`` are built once and rebuilt
-  only when a node's entities change (rclpy calls :meth:`wake` on every create/destroy);
+* the entity lists, their handles and the ``WaitSet`` are built once and rebuilt only when a
+  node's entities change (rclpy calls :meth:`wake` on every create/destroy);
 * one wait, then every ready entity once, in rclpy's order (per node: timers, subscriptions,
   guard conditions, clients, services, then waitables), each callback called directly: no
   ``Task``, no coroutine, no guard re-trigger;
@@ -26,6 +26,7 @@ executor is the same wait on the same rcl entities as rclpy's, so discovery, QoS
 from __future__ import annotations
 
 import inspect
+import time
 from typing import Optional
 
 from rclpy.executors import ExternalShutdownException, Executor
@@ -115,8 +116,6 @@ class LeanExecutor(Executor):
 
     def spin_until_future_complete(self, future, timeout_sec: Optional[float] = None) -> None:
         # rclpy's version counts time with a timer entity; ours is a plain deadline.
-        import time
-
         future.add_done_callback(lambda _: self.wake())
         deadline = None if timeout_sec is None or timeout_sec < 0 else (
             time.monotonic() + timeout_sec)

@@ -5,14 +5,14 @@
   the YAML value is the default and its type the parameter's type, so ``--ros-args -p k:=v`` and
   ``--params-file`` still override them.
 * :class:`Diagnostics` -- ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) with OK/WARN/ERROR
-  and key-values: published at once when the level or message changes, and at 1 Hz (steady
-  clock) otherwise, like diagnostic_updater.
+  and key-values: published at once when the level or message changes (a message at most every
+  0.5 s), and at 1 Hz (steady clock) otherwise, like diagnostic_updater.
 * ``use_sim_time``: rclpy declares it on every node; pass ``-p use_sim_time:=true`` and the
   node clock follows ``/clock`` (stamps from :meth:`WpgNode.now_msg`).
 * :func:`run_node` -- init, spin, clean shutdown on Ctrl-C / SIGTERM.
 * ``sched_priority`` (every node, default 0): > 0 runs the node's process under SCHED_FIFO at
   that priority (:func:`set_realtime_priority`); ``wpg demo --realtime`` sets it from
-  ``params/nodes.yaml`` ``wpg_demo.realtime_priorities``.
+  ``params/nodes.yaml`` ``wpg_demo.realtime``.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from __future__ import annotations
 import gc
 import os
 import signal
-import time
 import sys
+import time
 import traceback
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -73,11 +73,20 @@ def load_params_section(path: str | Path, section: str) -> dict[str, Any]:
 
 
 class Diagnostics:
-    """One DiagnosticStatus of a node on ``/diagnostics``."""
+    """One DiagnosticStatus of a node on ``/diagnostics``.
+
+    A new level is published and logged at once; a new message at the same level too (an ERROR
+    always), unless the last one went out less than ``min_interval`` s ago (a status that changes every tick,
+    e.g. nao_hal's list of rate-limited joints, would otherwise publish and log 100 times a
+    second from a real-time process); the periodic publish then carries the latest message.
+    """
 
     def __init__(self, node: Node, name: str | None = None, hardware_id: str = "",
-                 period: float = 1.0):
+                 period: float = 1.0, min_interval: float = 0.5, clock=time.monotonic):
         self.node = node
+        self.min_interval = min_interval
+        self._clock = clock
+        self._last_change = -float("inf")
         self.name = name or node.get_fully_qualified_name().lstrip("/")
         self.hardware_id = hardware_id
         self.level = DiagnosticStatus.OK
@@ -88,12 +97,15 @@ class Diagnostics:
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def update(self, level: str | bytes, message: str, **values: Any) -> None:
-        """Set the status; publish now if the level or the message changed."""
+        """Set the status; publish now if the level or the message changed (see the class)."""
         lvl = LEVELS[level] if isinstance(level, str) else level
-        changed = lvl != self.level or message != self.message
+        now = self._clock()
+        changed = lvl != self.level or (message != self.message and (
+            lvl == DiagnosticStatus.ERROR or now - self._last_change >= self.min_interval))
         self.level, self.message = lvl, message
         self.values.update({k: str(v) for k, v in values.items()})
         if changed:
+            self._last_change = now
             # (rclpy forbids one call site logging at different severities)
             text = f"[{LEVEL_NAMES.get(lvl, lvl)}] {message}"
             if lvl == DiagnosticStatus.OK:

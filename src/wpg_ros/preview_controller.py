@@ -5,11 +5,12 @@ pipeline starts on the first tick after the whole suite is on the graph (``wait_
 that tick's stamp is sample 0's time. At start-up it pre-rolls stage-1 samples 0 … lead
 (lead = N_L + 1), then at tick k it computes stage-1 sample k + lead. With
 ``start_delay_ticks`` D, sample 0 is D ticks after that first tick and the pre-roll is spread
-over them (real time: the first command is then due when stage 1 is ready). For every stage-1 sample j
-it publishes ``/wpg/stage1/tasks`` (j). (lead = N_L + 1 + ``extra_lead``: with 1, stage 2 of
-tick k only needs the stage-1 chain of tick k − 1, which runs while the tick's command is made.) ``/wpg/zmp/real_stage1`` (from zmp_estimator) feeds stage
-2; when stage 2 is ready for sample k it publishes ``/wpg/stage2/tasks`` and, for that sample,
-the contract streams ``/wpg/zmp/reference``, ``/wpg/zmp/preview``, ``/wpg/com/reference`` and
+over them (real time: the first command is then due when stage 1 is ready). For every
+stage-1 sample j it publishes ``/wpg/stage1/tasks`` (j). (lead = N_L + 1 + ``extra_lead``:
+with 1, stage 2 of tick k only needs the stage-1 chain of tick k − 1, which runs while the
+tick's command is made; ``command_lead`` c: at tick k stage 2 makes the commands up to
+k + c.) ``/wpg/zmp/real_stage1`` (from zmp_estimator) feeds stage 2; when stage 2 is ready
+for sample k it publishes ``/wpg/stage2/tasks`` and, for that sample, the contract streams ``/wpg/zmp/reference``, ``/wpg/zmp/preview``, ``/wpg/com/reference`` and
 ``/wpg/com/corrected`` (one message per topic per tick, stamped with the sample time).
 
 ``/wpg/footsteps`` (latched, from footstep_planner) is the plan being executed; its stamp is the

@@ -119,7 +119,7 @@ class ZmpEstimatorNode(WpgNode):
         self.pub_measured = self.publisher(ZMP_MEASURED)
         from .hal_sensors import FSR
 
-        self.subscription(FSR, self._measured_cb("fsr"), qos=deep(FSR.qos))
+        self.subscription(FSR, self._measured_cb("fsr"), qos=deep(FSR.qos), raw=True)
         self._measured_subs = None    # /joint_states, measured base: from the first FSR reading
         for stage, (jt, bt) in {1: (STAGE1_JOINTS, STAGE1_BASE),
                                 2: (JOINT_COMMANDS, BASE_POSE)}.items():   # CDR bytes
@@ -149,9 +149,10 @@ class ZmpEstimatorNode(WpgNode):
         return cb
 
     def _measured_cb(self, part: str):
-        from wpg_msgs_py.convert import joint_positions, time_to_ns
+        """Callback feeding one part of the measured ZMP (all three as CDR bytes, raw=True)."""
+        from wpg_msgs_py.convert import joint_positions
 
-        def cb(msg):
+        def cb(msg: bytes):
             if part == "fsr" and self._measured_subs is None:
                 # a robot with foot sensors: now follow its joints and base too (a kinematic
                 # HAL has no FSRs, and /joint_states every tick would cost for nothing)
@@ -159,18 +160,17 @@ class ZmpEstimatorNode(WpgNode):
                     self.subscription(JOINT_STATES, self._measured_cb("joints"),
                                       qos=deep(JOINT_STATES.qos), raw=True),
                     self.subscription(BASE_POSE_MEASURED, self._measured_cb("base"),
-                                      qos=deep(BASE_POSE_MEASURED.qos)))
+                                      qos=deep(BASE_POSE_MEASURED.qos), raw=True))
             try:
                 if part == "fsr":
-                    value = np.asarray(msg.effort, dtype=float)
+                    value = cdr.joint_state_from(msg)[5]               # the forces, in effort
                     if value.shape != (8,) or not np.all(np.isfinite(value)):
                         raise ValueError(f"/wpg/fsr needs 8 finite forces, got {list(value)}")
                 elif part == "joints":
                     value = joint_positions(msg)
                 else:
                     value = base_from_msg(msg)
-                stamp = cdr.header_of(msg)[0] if part == "joints" else time_to_ns(
-                    msg.header.stamp)
+                stamp = cdr.header_of(msg)[0]
                 out = self.measured.add(stamp, **{part: value})
             except (ValueError, PipelineError) as exc:   # no foot loaded, bad message
                 self.diagnostics.update("WARN", f"measured ZMP: {exc}")
