@@ -52,14 +52,14 @@ def run(realtime: bool, goal, duration: float, samples: int,
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
                                     JOINT_STATES, LANDMARK)
-    from wpg_ros.launch import SUITE, realtime_overrides, start_suite
-    from wpg_ros.pipeline import sample_index
+    from wpg_ros.runtime.launch import SUITE, realtime_overrides, start_suite
+    from wpg_msgs_py.pipeline import sample_index
 
     T_NS = 10_000_000
     out: dict = {}
     with ros_graph() as (env, procs, probe):
         # the probe takes ~6 messages per tick: rclpy's executor would delay its own stamps
-        from wpg_ros.executor import LeanExecutor
+        from wpg_ros.runtime.executor import LeanExecutor
 
         probe.executor.remove_node(probe.node)
         probe.executor = LeanExecutor(context=probe.context)

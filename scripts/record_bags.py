@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Regenerate the reference bags in bags/ by running the node suite (wpg_ros.demo.run_suite).
+"""Regenerate the reference bags in bags/ by running the node suite (wpg_ros.cli.demo.run_suite).
 
     .venv/bin/python scripts/record_bags.py [--only footsteps_short|goal_short]
 
@@ -32,7 +32,7 @@ def compress(src: Path, dst: Path) -> None:
     from mcap.reader import make_reader
 
     from wpg_msgs_py.topics import BY_NAME
-    from wpg_ros.mcap_io import McapRosWriter
+    from wpg_ros.recording.mcap_io import McapRosWriter
 
     with open(src, "rb") as f, McapRosWriter(dst, compression="zstd") as out:
         for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
@@ -42,7 +42,7 @@ def compress(src: Path, dst: Path) -> None:
 
 
 def record(name: str) -> Path:
-    from wpg_ros.demo import run_suite
+    from wpg_ros.cli.demo import run_suite
 
     with tempfile.TemporaryDirectory(prefix="wpg-bag-") as tmp:
         run_suite(tmp, landmark=LANDMARK, quiet=True, **RUNS[name])

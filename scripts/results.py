@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from wpg_ros.cli import main as wpg  # noqa: E402
+from wpg_ros.cli.main import main as wpg  # noqa: E402
 
 WALKS = ("forward", "backward", "curve", "turn")
 DOCS = ROOT / "docs" / "results"

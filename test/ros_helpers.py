@@ -25,8 +25,8 @@ from rclpy.executors import SingleThreadedExecutor
 
 from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, joint_state
 from wpg_msgs_py.topics import DIAGNOSTICS, JOINT_COMMANDS, JOINT_STATES, Topic
-from wpg_ros.env import ros_environment
-from wpg_ros.processes import ProcessGroup
+from wpg_ros.runtime.env import ros_environment
+from wpg_ros.runtime.processes import ProcessGroup
 
 HELPER_SCRIPT = Path(__file__).resolve()
 #: Generous: a loaded 2-core CI machine starting pinocchio + rclpy processes.
@@ -136,7 +136,7 @@ class HalDriver:
 
 
 def start_hal(procs: ProcessGroup, probe: Probe, **params) -> HalDriver:
-    procs.start_node("wpg_ros.nao_hal", params=params)
+    procs.start_node("wpg_ros.hal.nao_hal", params=params)
     driver = HalDriver(probe)
     driver.wait_ready()
     return driver

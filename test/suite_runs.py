@@ -20,7 +20,7 @@ import record_bags  # noqa: E402
 def bag_inputs(path):
     """(footsteps (n, 3) or None, goal (3,) or None, landmark (3,)) recorded in a bag."""
     from wpg_msgs_py.convert import point_from_msg, soles_from_pose_array, xytheta_from_pose
-    from wpg_ros.mcap_io import read_messages
+    from wpg_ros.recording.mcap_io import read_messages
 
     footsteps = goal = landmark = None
     for topic, _, msg in read_messages(path, topics=["/wpg/footstep_goals", "/goal_pose",
@@ -46,8 +46,8 @@ def assert_commands_safe(commands: dict, nao, sample_time: float = 0.01) -> None
 def commands_from_plan_start(path) -> np.ndarray:
     """/joint_commands (K, 22) from the executed plan's start sample to its end."""
     from wpg_core.zmp_reference import build_timeline
-    from wpg_ros.demo import recorded_walk
-    from wpg_ros.pipeline import load_pattern
+    from wpg_ros.cli.demo import recorded_walk
+    from wpg_msgs_py.pipeline import load_pattern
 
     p = load_pattern(None)
     data, plan, start, _ = recorded_walk(path)
@@ -65,7 +65,7 @@ _RUNS: dict[str, tuple] = {}
 def footsteps_run(tmp_path_factory):
     """The inputs of bags/footsteps_short.mcap walked by the suite (run_suite)."""
     if "footsteps" not in _RUNS:
-        from wpg_ros.demo import run_suite
+        from wpg_ros.cli.demo import run_suite
 
         footsteps, _, landmark = bag_inputs(BAGS / "footsteps_short.mcap")
         out = tmp_path_factory.mktemp("footsteps_run")

@@ -50,7 +50,7 @@ STALE = ("if the planner, the pattern parameters or the IK changed on purpose, r
 
 def _compare(run_mcap: Path, bag: Path):
     from wpg_msgs_py.convert import soles_from_pose_array
-    from wpg_ros.mcap_io import read_messages
+    from wpg_ros.recording.mcap_io import read_messages
 
     plans = [[soles_from_pose_array(m) for _, _, m in
               read_messages(path, topics=["/wpg/footsteps"])][-1] for path in (run_mcap, bag)]

@@ -16,8 +16,8 @@ TWIST = (0.05, 0.0, 0.1)      # m/s forward, rad/s left: 3.5 cm and 0.07 rad per
 
 def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     from wpg_msgs_py.convert import soles_from_pose_array
-    from wpg_ros.demo import recorded_walk, run_suite
-    from wpg_ros.mcap_io import read_messages
+    from wpg_ros.cli.demo import recorded_walk, run_suite
+    from wpg_ros.recording.mcap_io import read_messages
 
     summary = run_suite(tmp_path, cmd_vel=TWIST, cmd_vel_time=4.0, quiet=True)
     plans = [m for _, _, m in read_messages(tmp_path / "run.mcap", topics=["/wpg/footsteps"])]

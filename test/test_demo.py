@@ -41,7 +41,7 @@ def test_demo_refuses_bad_input_before_starting(tmp_path):
 
 
 def test_demo_mujoco_backend_or_clear_error(tmp_path):
-    from wpg_ros.hal_backends import BACKENDS, BackendError
+    from wpg_ros.hal.backends import BACKENDS, BackendError
 
     try:
         BACKENDS["mujoco"]()
@@ -58,7 +58,7 @@ def test_wpg_node_unknown_name():
 
 
 def test_demo_walks_to_the_goal_and_writes_outputs(goal_run):  # noqa: F811
-    from wpg_ros.mcap_io import channel_info, read_messages
+    from wpg_ros.recording.mcap_io import channel_info, read_messages
 
     out, proc = goal_run
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -1,4 +1,4 @@
-"""wpg_ros.executor.LeanExecutor: rclpy semantics for one thread (order, timers, guard
+"""wpg_ros.runtime.executor.LeanExecutor: rclpy semantics for one thread (order, timers, guard
 conditions, services and futures, async callbacks, shutdown), on a real DDS graph."""
 
 import threading
@@ -11,8 +11,8 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Int32
 
-from wpg_ros.env import ros_environment
-from wpg_ros.executor import LeanExecutor
+from wpg_ros.runtime.env import ros_environment
+from wpg_ros.runtime.executor import LeanExecutor
 from wpg_msgs_py.qos import PIPELINE
 
 

@@ -123,8 +123,8 @@ def test_planner_state_cut_goes_stale_once_its_boundary_passes():
     from wpg_core.footsteps import Footstep
     from wpg_core.model import NaoModel
     from wpg_core.planner import PlannerLimits
-    from wpg_ros.footstep_planner import PlannerState
-    from wpg_ros.pipeline import load_pattern
+    from wpg_ros.nodes.footstep_planner import PlannerState
+    from wpg_msgs_py.pipeline import load_pattern
 
     pattern = load_pattern(None)
     state = PlannerState(pattern, NaoModel(), PlannerLimits(), margin=20)

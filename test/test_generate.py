@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from wpg_ros.cli import main as wpg
+from wpg_ros.cli.main import main as wpg
 
 CONTRACT_KEYS = {"samples", "sample_time", "compute_time_s", "zmp_error_stage1",
                  "zmp_error_stage2", "support_margin_min", "joint_limit_violations",

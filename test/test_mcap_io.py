@@ -14,7 +14,7 @@ from wpg_msgs_py import topics as T
 from wpg_msgs_py.convert import (joint_positions, joint_state, point_from_msg, point_stamped,
                                  pose_array_from_soles, pose_stamped_from_xytheta,
                                  soles_from_pose_array, time_to_ns, xytheta_from_pose)
-from wpg_ros.mcap_io import McapError, McapRosWriter, cdr_length, channel_info, read_messages, serialize
+from wpg_ros.recording.mcap_io import McapError, McapRosWriter, cdr_length, channel_info, read_messages, serialize
 
 N = 20
 

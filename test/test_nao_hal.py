@@ -9,8 +9,8 @@ from ros_helpers import ros_graph, start_hal
 from wpg_core.model import NaoModel
 from wpg_msgs_py.convert import JOINT_NAMES, joint_state, time_to_ns
 from wpg_msgs_py.topics import CLOCK_TOPIC
-from wpg_ros.hal_backends import BackendError, KinematicBackend, make_backend
-from wpg_ros.nao_hal import SafetyFilter
+from wpg_ros.hal.backends import BackendError, KinematicBackend, make_backend
+from wpg_ros.hal.nao_hal import SafetyFilter
 
 MODEL = NaoModel()
 T = 0.01

@@ -23,10 +23,10 @@ from wpg_msgs_py.convert import (joint_positions, joint_state, point_stamped,
 from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEP_GOALS, FOOTSTEPS, GAZE_TARGET, GOAL_POSE,
                                 JOINT_COMMANDS, JOINT_STATES, LANDMARK, STAGE1_TASKS,
                                 STAGE2_TASKS)
-from wpg_ros.env import ros_environment
-from wpg_ros.executor import LeanExecutor
-from wpg_ros.launch import node_factory
-from wpg_ros.pipeline import tasks_msg
+from wpg_ros.runtime.env import ros_environment
+from wpg_ros.runtime.executor import LeanExecutor
+from wpg_ros.runtime.launch import node_factory
+from wpg_msgs_py.pipeline import tasks_msg
 
 T_NS = 10_000_000
 
@@ -194,7 +194,7 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
 
 
 def test_node_dying_mid_walk_is_reported_and_hal_holds(tmp_path):
-    from wpg_ros.demo import DemoError, run_suite
+    from wpg_ros.cli.demo import DemoError, run_suite
 
     killed = {}
 

@@ -15,7 +15,7 @@ from wpg_core.ik import initial_configuration  # noqa: E402
 from wpg_core.model import NaoModel  # noqa: E402
 from wpg_core.physics.mjcf import build_mujoco_model  # noqa: E402
 from wpg_core.physics.sim import NaoSim, _nonneg_split, replay  # noqa: E402
-from wpg_ros.hal_backends import make_backend  # noqa: E402
+from wpg_ros.hal.backends import make_backend  # noqa: E402
 
 _NAO = NaoModel()
 WEIGHT = _NAO.total_mass * _NAO.gravity          # N: the robot standing still on its FSRs
@@ -151,7 +151,7 @@ def test_nao_hal_publishes_physics_sensors():
     from ros_helpers import ros_graph, start_hal
 
     from wpg_msgs_py.topics import BASE_POSE_MEASURED
-    from wpg_ros.hal_sensors import FOOT_WRENCH, FSR, IMU
+    from wpg_ros.hal.sensors import FOOT_WRENCH, FSR, IMU
 
     with ros_graph() as (env, procs, probe):
         subs = {t.name: probe.subscribe(t) for t in (FSR, IMU, BASE_POSE_MEASURED,

@@ -1,4 +1,4 @@
-"""wpg_ros.pipeline: the internal messages as objects and as CDR bytes are the same messages."""
+"""wpg_msgs_py.pipeline: the internal messages as objects and as CDR bytes are the same messages."""
 
 import math
 
@@ -8,7 +8,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from wpg_ros.pipeline import (PipelineError, base_from_msg, base_pose_cdr, base_pose_msg,
+from wpg_msgs_py.pipeline import (PipelineError, base_from_msg, base_pose_cdr, base_pose_msg,
                               tasks_cdr, tasks_from_msg, tasks_msg)
 
 T_NS = 10_000_000

@@ -231,7 +231,7 @@ def test_node_call_signature(params, nao):
 
 
 def test_wpg_plan_file_round_trip(tmp_path, params, nao):
-    from wpg_ros.cli import main
+    from wpg_ros.cli.main import main
 
     obs = tmp_path / "obs.yaml"
     obs.write_text(yaml.safe_dump({"obstacles": [{"circle": {"center": [0.5, 0.3],
@@ -252,7 +252,7 @@ def test_wpg_plan_file_round_trip(tmp_path, params, nao):
 
 
 def test_wpg_plan_refuses_goal_in_obstacle(tmp_path, capsys):
-    from wpg_ros.cli import main
+    from wpg_ros.cli.main import main
 
     obs = tmp_path / "obs.yaml"
     obs.write_text(yaml.safe_dump({"obstacles": [{"polygon": [[0.4, 0], [0.6, 0], [0.5, 0.3]]}]}))

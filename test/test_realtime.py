@@ -13,9 +13,9 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from wpg_msgs_py.convert import joint_state_cdr
-from wpg_ros.env import ros_environment
-from wpg_ros.launch import SUITE, realtime_overrides
-from wpg_ros.preview_controller import PREROLL_SETTLE_TICKS, stage1_frontier
+from wpg_ros.runtime.env import ros_environment
+from wpg_ros.runtime.launch import SUITE, realtime_overrides
+from wpg_ros.nodes.preview_controller import PREROLL_SETTLE_TICKS, stage1_frontier
 
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 
@@ -60,7 +60,7 @@ def _child(code: str) -> str:
 def test_priority_zero_leaves_the_scheduler_and_bad_priorities_are_refused():
     out = _child("""
         import os
-        from wpg_ros.node_base import set_realtime_priority
+        from wpg_ros.runtime.node_base import set_realtime_priority
         print(repr(set_realtime_priority(0)), os.sched_getscheduler(0) == os.SCHED_OTHER)
         print(set_realtime_priority(150))
     """)
@@ -73,7 +73,7 @@ def test_priority_zero_leaves_the_scheduler_and_bad_priorities_are_refused():
 def test_sched_fifo_for_every_thread_or_a_clear_note_without_the_right():
     out = _child("""
         import os, threading, time
-        from wpg_ros.node_base import set_realtime_priority
+        from wpg_ros.runtime.node_base import set_realtime_priority
         t = threading.Thread(target=time.sleep, args=(2,), daemon=True); t.start()
         note = set_realtime_priority(12)
         tids = [int(x) for x in os.listdir("/proc/self/task")]
@@ -84,7 +84,7 @@ def test_sched_fifo_for_every_thread_or_a_clear_note_without_the_right():
     assert out == "'' True True"
     out = _child("""
         import os, resource
-        from wpg_ros.node_base import set_realtime_priority
+        from wpg_ros.runtime.node_base import set_realtime_priority
         resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))
         os.setuid(65534)                       # nobody: no CAP_SYS_NICE, rtprio limit 0
         print(set_realtime_priority(12)); print(os.sched_getscheduler(0) == os.SCHED_OTHER)
@@ -94,7 +94,7 @@ def test_sched_fifo_for_every_thread_or_a_clear_note_without_the_right():
 
 
 def test_nao_hal_counts_a_tick_whose_command_did_not_come():
-    from wpg_ros.nao_hal import NaoHal
+    from wpg_ros.hal.nao_hal import NaoHal
 
     with ros_environment(force=True):
         ctx = Context()

@@ -12,10 +12,10 @@ from rclpy.context import Context
 from ros_helpers import HELPER_SCRIPT, HalDriver, Probe, ros_graph
 from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, time_to_ns
 from wpg_msgs_py.topics import DIAGNOSTICS, JOINT_STATES
-from wpg_ros import env as wenv
-from wpg_ros.mcap_io import channel_info, read_messages
-from wpg_ros.node_base import PARAMS_DIR, WpgNode, load_params_section
-from wpg_ros.processes import ProcessError, ProcessGroup
+from wpg_ros.runtime import env as wenv
+from wpg_ros.recording.mcap_io import channel_info, read_messages
+from wpg_ros.runtime.node_base import PARAMS_DIR, WpgNode, load_params_section
+from wpg_ros.runtime.processes import ProcessError, ProcessGroup
 
 
 # --------------------------------------------------------------------------- env
@@ -108,7 +108,7 @@ def test_wait_for_nodes_and_two_process_pub_sub():
     """A child publishes /joint_commands, nao_hal runs in another, the test reads /joint_states."""
     with ros_graph() as (env, procs, probe):
         hal = HalDriver(probe)
-        procs.start_node("wpg_ros.nao_hal", params={"mode": "lockstep"})
+        procs.start_node("wpg_ros.hal.nao_hal", params={"mode": "lockstep"})
         procs.start("publisher", [sys.executable, str(HELPER_SCRIPT), "publish_commands",
                                   "--joint", "HeadYaw", "--value", "0.5"])
         procs.wait_for_nodes(["/nao_hal", "/command_publisher"], timeout=20)
@@ -132,8 +132,8 @@ def test_wait_for_nodes_timeout_names_missing_node():
 def test_recorder_process_writes_mcap(tmp_path):
     out = tmp_path / "rec.mcap"
     with ros_graph() as (env, procs, probe):
-        procs.start_node("wpg_ros.nao_hal", params={"mode": "realtime"})
-        rec = procs.start_node("wpg_ros.recorder", args=["--out", str(out), "--topics",
+        procs.start_node("wpg_ros.hal.nao_hal", params={"mode": "realtime"})
+        rec = procs.start_node("wpg_ros.nodes.recorder", args=["--out", str(out), "--topics",
                                                         "/joint_states", "/diagnostics", "/clock"])
         states = probe.subscribe(JOINT_STATES)
         procs.wait_for_nodes(["/nao_hal", "/wpg_recorder"], timeout=20, node=probe.node)
@@ -198,7 +198,7 @@ def test_diagnostics_publish_level_changes_at_once_and_throttle_chatty_messages(
         try:
             node = rclpy.create_node("diag_throttle", context=ctx)
             now = [0.0]
-            from wpg_ros.node_base import Diagnostics
+            from wpg_ros.runtime.node_base import Diagnostics
 
             d = Diagnostics(node, period=1000.0, min_interval=0.5, clock=lambda: now[0])
             sent = []

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from .model import PARAMS_DIR
+from .paths import PARAMS_DIR
 
 DEFAULT_PATTERN_PARAMS = PARAMS_DIR / "pattern.yaml"
 

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from .model import PARAMS_DIR
+from .paths import PARAMS_DIR
 
 SIDES = ("left", "right")
 SCENARIOS = ("forward", "backward", "curve", "turn")

@@ -13,7 +13,7 @@ with the base twist expressed in the base frame, pinocchio's convention.
 
 Every body's CoM and inertia (about its CoM, in its own axes: the term R_j Ī_j R_j^T of eq. 2.86)
 is attached to its joint. Frames ``r_sole``, ``l_sole`` and ``head`` are the end points of bodies
-7, 13 and 15 (../shared/CONTRACT.md).
+7, 13 and 15 (docs/interfaces.md).
 """
 
 from __future__ import annotations
@@ -26,17 +26,11 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-PARAMS_DIR = Path(__file__).resolve().parents[2] / "params"
+from .joints import JOINT_NAMES
+from .paths import PARAMS_DIR
+
 DEFAULT_MODEL_PARAMS = PARAMS_DIR / "nao.yaml"
 
-#: The 22 joints in the contract's order (bodies 2...23 of Appendix E).
-JOINT_NAMES: tuple[str, ...] = (
-    "RHipYawPitch", "RHipRoll", "RHipPitch", "RKneePitch", "RAnklePitch", "RAnkleRoll",
-    "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
-    "HeadYaw", "HeadPitch",
-    "RShoulderPitch", "RShoulderRoll", "RElbowYaw", "RElbowRoll",
-    "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll",
-)
 
 ROOT_JOINT = "root_joint"
 BASE_FRAME = "base"

@@ -17,20 +17,14 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseArray, PoseStamped, Quaternion
 from sensor_msgs.msg import JointState
 
+from wpg_core.joints import JOINT_NAMES
+
 from . import cdr
 from .topics import FRAME_WORLD
 
 #: what a ``raw=True`` subscription hands its callback
 RAW = (bytes, bytearray, memoryview)
 
-#: The 22 joints in the contract's order (same tuple as ``wpg_core.model.JOINT_NAMES``).
-JOINT_NAMES: tuple[str, ...] = (
-    "RHipYawPitch", "RHipRoll", "RHipPitch", "RKneePitch", "RAnklePitch", "RAnkleRoll",
-    "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
-    "HeadYaw", "HeadPitch",
-    "RShoulderPitch", "RShoulderRoll", "RElbowYaw", "RElbowRoll",
-    "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll",
-)
 
 _NS = 1_000_000_000
 

@@ -117,7 +117,7 @@ def offered_qos_profiles_yaml(*profiles: QoSProfile) -> str:
           avoid_ros_namespace_conventions: false
 
     rosbag2 only decodes string enums if the file's ``rosbag2`` metadata record says version 9
-    (``wpg_ros.mcap_io`` writes it). The true history/depth is written (rosbag2's recorder
+    (``wpg_ros.recording.mcap_io`` writes it). The true history/depth is written (rosbag2's recorder
     writes what the graph reports, ``unknown``/0); on replay rosbag2 resets history anyway.
     """
     if not profiles:

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from wpg_core.model import JOINT_NAMES, PARAMS_DIR
+from wpg_core.joints import JOINT_NAMES
+from wpg_core.paths import PARAMS_DIR
 
 DEFAULT_PHYSICS_PARAMS = PARAMS_DIR / "physics.yaml"
 

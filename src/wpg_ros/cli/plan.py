@@ -106,7 +106,7 @@ def plot_plan(plan: FootstepPlan, nao, obstacles, landmark, goal, head_range: fl
 
 def run(args) -> int:
     from wpg_core.model import NaoModel
-    from wpg_ros.cli import CliError
+    from wpg_ros.cli.errors import CliError
 
     goal = np.asarray(args.goal, dtype=float)
     if not np.all(np.isfinite(goal)):

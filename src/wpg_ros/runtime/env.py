@@ -33,7 +33,8 @@ import socket
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
-PARAMS_DIR = Path(__file__).resolve().parents[2] / "params"
+from wpg_core.paths import PARAMS_DIR
+
 FASTDDS_PROFILE = PARAMS_DIR / "fastdds_localhost.xml"
 
 #: Usable ROS domain ids: 0..101 avoid the Linux ephemeral port range; 0 is everybody's

@@ -27,7 +27,7 @@ from wpg_msgs_py.convert import (JOINT_NAMES, RAW, joint_positions, time_from_ns
                                  yaw_quaternion)
 from wpg_msgs_py.topics import FRAME_WORLD
 
-from .node_base import PARAMS_DIR
+from wpg_core.paths import PARAMS_DIR
 
 NODES_PARAMS = PARAMS_DIR / "nodes.yaml"
 SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}

@@ -22,7 +22,7 @@ from wpg_msgs_py.convert import to_time
 from wpg_msgs_py.qos import STREAM
 from wpg_msgs_py.topics import Topic
 
-from .hal_backends import FSR_NAMES, BackendSensors
+from wpg_ros.hal.backends import FSR_NAMES, BackendSensors
 
 FOOT_WRENCH = {side: Topic(f"/wpg/foot_wrench/{side}", WrenchStamped, STREAM,
                            f"{side} foot load from its FSRs, {side[0]}_sole frame")

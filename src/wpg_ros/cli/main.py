@@ -1,20 +1,15 @@
-"""``wpg``: the command line of the walking pattern generator (see ../shared/CONTRACT.md)."""
+"""``wpg``: the parser of the command line and its entry point (docs/interfaces.md)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
+from wpg_ros.cli import demo, generate, model, node, plan, simulate
+from wpg_ros.cli.errors import CliError
 
-class CliError(Exception):
-    """Bad input: printed as one line ``wpg: error: ...`` with exit status 2."""
-
-
-def _cmd_model(args: argparse.Namespace) -> int:
-    from wpg_core.model import NaoModel
-
-    print(NaoModel(args.params).summary())
-    return 0
+#: one module per command, each with ``add_parser(subparsers)``
+COMMANDS = (model, generate, simulate, demo, node, plan)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,23 +18,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Walking pattern generator for NAO: footsteps -> ZMP preview control -> "
                     "prioritized IK -> joint commands, offline or as a ROS 2 node suite.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-
-    p = sub.add_parser("model", help="print the NAO model built from params/nao.yaml")
-    p.add_argument("--params", default=None, help="model YAML (default params/nao.yaml)")
-    p.set_defaults(func=_cmd_model)
-
-    from wpg_ros import generate
-
-    generate.add_parser(sub)
-    from wpg_ros import simulate
-
-    simulate.add_parser(sub)
-    from wpg_ros import demo
-
-    demo.add_parser(sub)
-    from wpg_ros import plan
-
-    plan.add_parser(sub)
+    for command in COMMANDS:
+        command.add_parser(sub)
     return parser
 
 

@@ -41,7 +41,7 @@ def recorded_walk(run_dir: Path, nao):
     import pinocchio as pin
 
     from wpg_msgs_py.convert import joint_positions, point_from_msg
-    from wpg_ros.mcap_io import McapError, read_messages
+    from wpg_ros.recording.mcap_io import McapError, read_messages
 
     path = run_dir / "run.mcap"
     if not path.is_file():
@@ -105,8 +105,8 @@ def recorded_walk(run_dir: Path, nao):
 
 def planned_walk(args):
     """Run the offline generator (``wpg generate``'s checks and defaults)."""
-    from wpg_ros.generate import GenerateError, prepare
-    from wpg_ros.progress import ProgressBar
+    from wpg_ros.cli.generate import GenerateError, prepare
+    from wpg_ros.recording.progress import ProgressBar
 
     try:
         generator, table, landmark, title = prepare(
@@ -187,7 +187,7 @@ def write_walk_pictures(result, run, nao, path: Path, title: str, frames: int = 
     try:
         images = render_frames(run, ks, result.landmark)
     except Exception:  # no OpenGL context (EGL/OSMesa missing): stick figures instead
-        from wpg_ros.plots import plot_stick_strip
+        from wpg_ros.recording.plots import plot_stick_strip
 
         view = SimpleNamespace(times=run.times, final=SimpleNamespace(q=run.q),
                                landmark=result.landmark)
@@ -259,8 +259,8 @@ def format_summary(title: str, s: dict, out: Path) -> str:
 
 
 def run(args) -> int:
-    from wpg_ros.cli import CliError
-    from wpg_ros.progress import ProgressBar
+    from wpg_ros.cli.errors import CliError
+    from wpg_ros.recording.progress import ProgressBar
 
     from wpg_core.model import NaoModel
     from wpg_core.physics.config import PhysicsParamsError, load_physics_params

@@ -27,8 +27,8 @@ from wpg_msgs_py.topics import (BASE_POSE, BASE_POSE_MEASURED, JOINT_COMMANDS, J
                                 STAGE1_BASE, STAGE1_JOINTS, ZMP_MEASURED, ZMP_REAL,
                                 ZMP_REAL_STAGE1)
 
-from .node_base import WpgNode, run_node
-from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_from_msg, deep_publisher,
+from wpg_ros.runtime.node_base import WpgNode, run_node
+from wpg_msgs_py.pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_from_msg, deep_publisher,
                        load_pattern, period_ns, sample_index)
 
 
@@ -117,7 +117,7 @@ class ZmpEstimatorNode(WpgNode):
         self.pubs = {1: self.publisher(ZMP_REAL_STAGE1), 2: deep_publisher(self, ZMP_REAL)}
         self.measured = MeasuredZmp(nao, p_z)
         self.pub_measured = self.publisher(ZMP_MEASURED)
-        from .hal_sensors import FSR
+        from wpg_ros.hal.sensors import FSR
 
         self.subscription(FSR, self._measured_cb("fsr"), qos=deep(FSR.qos), raw=True)
         self._measured_subs = None    # /joint_states, measured base: from the first FSR reading

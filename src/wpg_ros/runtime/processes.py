@@ -1,10 +1,10 @@
 """Start wpg nodes as separate OS processes, wait for the graph, and always stop them.
 
-    from wpg_ros.env import ros_environment
-    from wpg_ros.processes import ProcessGroup
+    from wpg_ros.runtime.env import ros_environment
+    from wpg_ros.runtime.processes import ProcessGroup
 
     with ros_environment() as env, ProcessGroup(env) as procs:
-        procs.start_node("wpg_ros.nao_hal", params={"mode": "lockstep"})
+        procs.start_node("wpg_ros.hal.nao_hal", params={"mode": "lockstep"})
         procs.wait_for_nodes(["/nao_hal"], timeout=10)
         ...                       # every process is stopped when the block ends,
                                   # on success, on an exception and on Ctrl-C

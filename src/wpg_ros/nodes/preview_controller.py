@@ -31,8 +31,8 @@ from wpg_msgs_py.topics import (COM_CORRECTED, COM_REFERENCE, FOOTSTEPS, GAZE_TA
                                 STAGE1_TASKS, STAGE2_TASKS, ZMP_PREVIEW, ZMP_REAL_STAGE1,
                                 ZMP_REFERENCE)
 
-from .node_base import WpgNode, run_node
-from .pipeline import (NODES_PARAMS, TickTimer, deep_publisher, load_pattern, period_ns,
+from wpg_ros.runtime.node_base import WpgNode, run_node
+from wpg_msgs_py.pipeline import (NODES_PARAMS, TickTimer, deep_publisher, load_pattern, period_ns,
                        sample_index, tasks_cdr)
 
 #: (topic, publishers needed, subscribers needed) before the pipeline starts.

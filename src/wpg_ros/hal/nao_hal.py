@@ -27,7 +27,7 @@ Modes (parameter ``mode``):
   has not arrived counts as a missed deadline (``missed_deadlines`` in ``/diagnostics``;
   bench/ros.py).
 
-Run: ``python -m wpg_ros.nao_hal --ros-args --params-file params/nao_hal.yaml -p mode:=realtime``
+Run: ``python -m wpg_ros.hal.nao_hal --ros-args --params-file params/nao_hal.yaml -p mode:=realtime``
 """
 
 from __future__ import annotations
@@ -43,9 +43,9 @@ from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state_cdr,
                                  pose_stamped_from_se3, time_from_ns)
 from wpg_msgs_py.topics import BASE_POSE_MEASURED, CLOCK_TOPIC, FRAME_WORLD, JOINT_COMMANDS, JOINT_STATES
 
-from .hal_backends import make_backend
-from .hal_sensors import SensorPublisher
-from .node_base import PARAMS_DIR, WpgNode, run_node
+from wpg_ros.hal.backends import make_backend
+from wpg_ros.hal.sensors import SensorPublisher
+from wpg_ros.runtime.node_base import PARAMS_DIR, WpgNode, run_node
 
 DEFAULT_PARAMS = PARAMS_DIR / "nao_hal.yaml"
 MODES = ("lockstep", "realtime")

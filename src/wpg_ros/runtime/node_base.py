@@ -35,11 +35,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from wpg_core.paths import PARAMS_DIR
 from wpg_msgs_py.topics import DIAGNOSTICS, Topic
 
-from .executor import spin
+from wpg_ros.runtime.executor import spin
 
-PARAMS_DIR = Path(__file__).resolve().parents[2] / "params"
 
 LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
           "ERROR": DiagnosticStatus.ERROR, "STALE": DiagnosticStatus.STALE}
@@ -215,7 +215,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     Returns the process exit status (0 on a requested stop, 1 on an exception).
     """
     rclpy.init(args=sys.argv if args is None else args)
-    # SIGTERM (from wpg_ros.processes) stops as cleanly as Ctrl-C.
+    # SIGTERM (from wpg_ros.runtime.processes) stops as cleanly as Ctrl-C.
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node = None
     status = 0
@@ -227,7 +227,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         gc.freeze()
         if profile is not None:
             profile.enable()
-        spin(node)  # wpg_ros.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
+        spin(node)  # wpg_ros.runtime.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # report on stderr (captured by processes.py), then exit 1

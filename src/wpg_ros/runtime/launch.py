@@ -17,17 +17,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .pipeline import NODES_PARAMS
+from wpg_msgs_py.pipeline import NODES_PARAMS
 
 #: node name -> (module, extra argv)
 NODES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "nao_hal": ("wpg_ros.nao_hal", ()),
-    "footstep_planner": ("wpg_ros.footstep_planner", ()),
-    "head_tracker": ("wpg_ros.head_tracker", ()),
-    "zmp_estimator": ("wpg_ros.zmp_estimator", ()),
-    "pik_stage1": ("wpg_ros.pik_solver", ("--stage", "1")),
-    "pik_stage2": ("wpg_ros.pik_solver", ("--stage", "2")),
-    "preview_controller": ("wpg_ros.preview_controller", ()),
+    "nao_hal": ("wpg_ros.hal.nao_hal", ()),
+    "footstep_planner": ("wpg_ros.nodes.footstep_planner", ()),
+    "head_tracker": ("wpg_ros.nodes.head_tracker", ()),
+    "zmp_estimator": ("wpg_ros.nodes.zmp_estimator", ()),
+    "pik_stage1": ("wpg_ros.nodes.pik_solver", ("--stage", "1")),
+    "pik_stage2": ("wpg_ros.nodes.pik_solver", ("--stage", "2")),
+    "preview_controller": ("wpg_ros.nodes.preview_controller", ()),
 }
 SUITE = tuple(NODES)
 
@@ -36,11 +36,11 @@ def node_factory(name: str, params_file=None, **kwargs):
     """A callable building node ``name`` (for run_node or an in-process executor)."""
     params_file = params_file or NODES_PARAMS
     if name == "nao_hal":
-        from .nao_hal import NaoHal
+        from wpg_ros.hal.nao_hal import NaoHal
         return lambda: NaoHal(**kwargs) if params_file == NODES_PARAMS else NaoHal(params_file,
                                                                                   **kwargs)
     if name in ("pik_stage1", "pik_stage2"):
-        from .pik_solver import PikSolverNode
+        from wpg_ros.nodes.pik_solver import PikSolverNode
         return lambda: PikSolverNode(int(name[-1]), params_file, **kwargs)
     module = {"footstep_planner": ("footstep_planner", "FootstepPlannerNode"),
               "head_tracker": ("head_tracker", "HeadTrackerNode"),
@@ -50,14 +50,14 @@ def node_factory(name: str, params_file=None, **kwargs):
         raise KeyError(f"unknown node {name!r}; nodes: {', '.join(SUITE)}")
     import importlib
 
-    cls = getattr(importlib.import_module(f"wpg_ros.{module[0]}"), module[1])
+    cls = getattr(importlib.import_module(f"wpg_ros.nodes.{module[0]}"), module[1])
     return lambda: cls(params_file, **kwargs)
 
 
 def realtime_overrides(params_file=None) -> dict[str, dict]:
     """The ``-p`` overrides of each node in real time (``wpg_demo.realtime`` of the nodes
     YAML: SCHED_FIFO priorities, the preview controller's start delay)."""
-    from .node_base import load_params_section
+    from wpg_ros.runtime.node_base import load_params_section
 
     out: dict[str, dict] = {}
     for key, value in load_params_section(params_file or NODES_PARAMS, "wpg_demo").items():

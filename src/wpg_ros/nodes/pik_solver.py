@@ -15,7 +15,7 @@ and the node holds that posture for the rest of the run (the walk stops; restart
 Stage 2 also holds when a stage-1 node reports ERROR. No published joint angle is ever outside
 the model's limits.
 
-Run one stage: ``python -m wpg_ros.pik_solver --stage 2 [--ros-args ...]`` or ``wpg node pik_stage2``.
+Run one stage: ``python -m wpg_ros.nodes.pik_solver --stage 2 [--ros-args ...]`` or ``wpg node pik_stage2``.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ from wpg_msgs_py.convert import JOINT_NAMES, joint_state_cdr
 from wpg_msgs_py.topics import (BASE_POSE, DIAGNOSTICS, GAZE_TARGET, JOINT_COMMANDS,
                                 STAGE1_BASE, STAGE1_JOINTS, STAGE1_TASKS, STAGE2_TASKS)
 
-from .node_base import WpgNode, run_node
-from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_pose_cdr, deep_publisher,
+from wpg_ros.runtime.node_base import WpgNode, run_node
+from wpg_msgs_py.pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_pose_cdr, deep_publisher,
                        load_pattern, period_ns, sample_index, tasks_from_msg)
 
 #: stage-2 holds when one of these reports ERROR (their faults make stage-2 input unsafe)
@@ -182,7 +182,7 @@ class PikSolverNode(WpgNode):
 
 def main(args=None) -> int:
     argv = sys.argv if args is None else args
-    parser = argparse.ArgumentParser(prog="python -m wpg_ros.pik_solver")
+    parser = argparse.ArgumentParser(prog="python -m wpg_ros.nodes.pik_solver")
     parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
     parser.add_argument("--params", default=None, help="nodes YAML (default params/nodes.yaml)")
     opts = parser.parse_args(remove_ros_args(argv)[1:])

@@ -70,8 +70,8 @@ def prepare(scenario: str | None, footsteps: str | None, params_file: str | None
 
 def write_outputs(result: WalkResult, nao: NaoModel, out: Path, title: str) -> dict:
     """run.mcap, summary.json and plots/ into ``out`` (atomically per file)."""
-    from wpg_ros.plots import write_all
-    from wpg_ros.walk_recording import write_walk_mcap
+    from wpg_ros.recording.plots import write_all
+    from wpg_ros.recording.walk_recording import write_walk_mcap
 
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, nao)
@@ -89,8 +89,8 @@ def write_outputs(result: WalkResult, nao: NaoModel, out: Path, title: str) -> d
 
 
 def run(args) -> int:
-    from wpg_ros.cli import CliError
-    from wpg_ros.progress import ProgressBar
+    from wpg_ros.cli.errors import CliError
+    from wpg_ros.recording.progress import ProgressBar
 
     try:
         generator, table, landmark, title = prepare(

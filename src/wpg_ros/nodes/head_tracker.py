@@ -22,8 +22,8 @@ from wpg_core.footsteps import wrap_angle
 from wpg_msgs_py.convert import point_stamped_cdr
 from wpg_msgs_py.topics import GAZE_TARGET, LANDMARK, STAGE1_TASKS
 
-from .node_base import WpgNode, run_node
-from .pipeline import (NODES_PARAMS, PipelineError, TickTimer, load_pattern, period_ns,
+from wpg_ros.runtime.node_base import WpgNode, run_node
+from wpg_msgs_py.pipeline import (NODES_PARAMS, PipelineError, TickTimer, load_pattern, period_ns,
                        tasks_from_msg)
 
 

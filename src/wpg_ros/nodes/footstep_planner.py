@@ -42,8 +42,8 @@ from wpg_msgs_py.convert import (obstacles_from_markers, point_from_msg, pose_ar
 from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
                                 JOINT_STATES, LANDMARK, OBSTACLES)
 
-from .node_base import WpgNode, run_node
-from .pipeline import NODES_PARAMS, load_pattern, period_ns, stamp_of
+from wpg_ros.runtime.node_base import WpgNode, run_node
+from wpg_msgs_py.pipeline import NODES_PARAMS, load_pattern, period_ns, stamp_of
 
 
 class PlannerState:

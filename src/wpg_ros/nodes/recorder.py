@@ -4,10 +4,10 @@ Subscriptions are ``raw=True`` (the CDR bytes as received, nothing re-serialised
 topic's contract QoS, so latched topics (``/wpg/footsteps``, ``/landmark``) are received by a
 late recorder too; ``/clock`` is best-effort. Log time = receive time on the node clock (the
 simulated time if ``use_sim_time``, like ``ros2 bag record --use-sim-time``); header stamps are
-untouched. The file is :class:`wpg_ros.mcap_io.McapRosWriter`'s: complete on a clean stop
+untouched. The file is :class:`wpg_ros.recording.mcap_io.McapRosWriter`'s: complete on a clean stop
 (SIGINT/SIGTERM), absent otherwise.
 
-Run: ``python -m wpg_ros.recorder --out run.mcap [--topics /joint_states /diagnostics]``
+Run: ``python -m wpg_ros.nodes.recorder --out run.mcap [--topics /joint_states /diagnostics]``
 (default: every contract topic except /clock).
 """
 
@@ -23,8 +23,8 @@ from rclpy.utilities import remove_ros_args
 from wpg_msgs_py.qos import deep
 from wpg_msgs_py.topics import BY_NAME, CLOCK_TOPIC, TOPICS, Topic, topic as lookup
 
-from .mcap_io import McapRosWriter
-from .node_base import run_node
+from wpg_ros.recording.mcap_io import McapRosWriter
+from wpg_ros.runtime.node_base import run_node
 
 DEFAULT_TOPICS = tuple(t for t in TOPICS if t is not CLOCK_TOPIC)
 
@@ -59,7 +59,7 @@ class Recorder(Node):
 
 def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
-    parser = argparse.ArgumentParser(prog="python -m wpg_ros.recorder",
+    parser = argparse.ArgumentParser(prog="python -m wpg_ros.nodes.recorder",
                                      description="record wpg topics into MCAP")
     parser.add_argument("--out", required=True, help="MCAP file to write")
     parser.add_argument("--topics", nargs="*", default=None,

@@ -3,7 +3,7 @@
 1. checks the input (finite goal and landmark, a goal the planner can walk to) before starting
    anything;
 2. starts nao_hal (lock-step simulated time by default), the six pipeline nodes and the recorder,
-   each as its own process (wpg_ros.processes.ProcessGroup, own DDS domain: wpg_ros.env), and
+   each as its own process (wpg_ros.runtime.processes.ProcessGroup, own DDS domain: wpg_ros.runtime.env), and
    waits until they are on the graph;
 3. publishes ``/landmark`` and the goal (``/goal_pose``, or ``/wpg/footstep_goals``), prints the
    progress while the robot walks, and waits until the plan has ended and the CoM is still;
@@ -51,7 +51,7 @@ def check_inputs(goal, landmark, footsteps=None, obstacles=None):
     from wpg_core.model import NaoModel
     from wpg_core.planner import plan_to_goal
 
-    from .pipeline import load_pattern
+    from wpg_msgs_py.pipeline import load_pattern
 
     landmark = _finite3(landmark, "--landmark")
     if footsteps is None and goal is not None:
@@ -76,7 +76,7 @@ class Monitor:
 
         self.node = rclpy.create_node("wpg_demo", context=context,
                                       start_parameter_services=False)
-        from .executor import LeanExecutor
+        from wpg_ros.runtime.executor import LeanExecutor
 
         self.executor = LeanExecutor(context=context)
         self.executor.add_node(self.node)
@@ -131,13 +131,13 @@ class Monitor:
         self.plan_msg = msg
 
     def _on_cmd(self, msg) -> None:
-        from .pipeline import sample_index
+        from wpg_msgs_py.pipeline import sample_index
 
         self.last_command = sample_index(msg.header.stamp, self.t_ns)
         self.commands += 1
 
     def _on_com(self, msg) -> None:
-        from .pipeline import sample_index
+        from wpg_msgs_py.pipeline import sample_index
 
         self.com.append((sample_index(msg.header.stamp, self.t_ns),
                          np.array([msg.point.x, msg.point.y])))
@@ -149,8 +149,8 @@ class Monitor:
             return None
         from wpg_core.zmp_reference import build_timeline
 
-        from .pipeline import sample_index
-        from .preview_controller import plan_from_footsteps
+        from wpg_msgs_py.pipeline import sample_index
+        from wpg_ros.nodes.preview_controller import plan_from_footsteps
 
         plan = plan_from_footsteps(self.plan_msg)
         start = sample_index(self.plan_msg.header.stamp, self.t_ns)
@@ -192,10 +192,10 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
     from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, GOAL_POSE, LANDMARK, OBSTACLES,
                                     TOPICS, CLOCK_TOPIC)
 
-    from .env import ros_environment
-    from .pipeline import load_pattern, period_ns
-    from .launch import start_suite
-    from .processes import ProcessError, ProcessGroup
+    from wpg_ros.runtime.env import ros_environment
+    from wpg_msgs_py.pipeline import load_pattern, period_ns
+    from wpg_ros.runtime.launch import start_suite
+    from wpg_ros.runtime.processes import ProcessError, ProcessGroup
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -211,7 +211,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=(1.0, 1.0,
     with ros_environment() as env, ProcessGroup(env, log_dir=out / "logs",
                                                 sigint_timeout=5.0) as procs:
         names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
-        recorder = procs.start_node("wpg_ros.recorder", name="wpg_recorder",
+        recorder = procs.start_node("wpg_ros.nodes.recorder", name="wpg_recorder",
                                     args=["--out", str(mcap_path), "--topics", *topics],
                                     params={"use_sim_time": True})
         ctx = Context()
@@ -299,9 +299,9 @@ def recorded_walk(path):
     its start sample, the last landmark."""
     from wpg_msgs_py.convert import joint_positions, point_from_msg
 
-    from .mcap_io import read_messages
-    from .pipeline import base_from_msg, load_pattern, period_ns, sample_index
-    from .preview_controller import plan_from_footsteps
+    from wpg_ros.recording.mcap_io import read_messages
+    from wpg_msgs_py.pipeline import base_from_msg, load_pattern, period_ns, sample_index
+    from wpg_ros.nodes.preview_controller import plan_from_footsteps
 
     t_ns = period_ns(load_pattern(None))
     data: dict[str, dict[int, np.ndarray]] = {}
@@ -359,7 +359,7 @@ def summary_from_mcap(path, plots_dir: Path | None = None) -> dict:
     from wpg_core.swing import feet_trajectories
     from wpg_core.zmp_reference import build_timeline, phase_kinds, support_sides, zmp_reference
 
-    from .pipeline import load_pattern
+    from wpg_msgs_py.pipeline import load_pattern
 
     p = load_pattern(None)
     nao = NaoModel()
@@ -395,8 +395,8 @@ def summary_from_mcap(path, plots_dir: Path | None = None) -> dict:
     if plots_dir is not None:               # the offline figures, from what was recorded
         from wpg_msgs_py.convert import obstacles_from_markers
 
-        from .mcap_io import read_messages
-        from .plots import write_all
+        from wpg_ros.recording.mcap_io import read_messages
+        from wpg_ros.recording.plots import write_all
 
         obstacles = []
         for _, _, msg in read_messages(path, topics=["/wpg/obstacles"]):
@@ -439,7 +439,7 @@ def start_posture() -> list[float]:
     from wpg_core.model import NaoModel
     from wpg_core.pattern import start_configuration
 
-    from .pipeline import load_pattern
+    from wpg_msgs_py.pipeline import load_pattern
 
     pattern, nao = load_pattern(None), NaoModel()
     st = initial_stance()
@@ -452,10 +452,10 @@ def start_posture() -> list[float]:
 def _cmd_demo(args) -> int:
     from wpg_core.footsteps import FootstepError
 
-    from .cli import CliError
+    from wpg_ros.cli.errors import CliError
 
     if args.backend == "mujoco":
-        from .hal_backends import BACKENDS, BackendError
+        from wpg_ros.hal.backends import BACKENDS, BackendError
         try:
             BACKENDS["mujoco"]()
         except BackendError:
@@ -501,27 +501,6 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-def _cmd_node(args) -> int:
-    from .cli import CliError
-    from .launch import NODES
-
-    if args.name not in NODES:
-        raise CliError(f"node {args.name!r}: choose one of {', '.join(NODES)}")
-    module, argv = NODES[args.name]
-    ros = ["wpg-node", *argv, "--ros-args", "-r", f"__node:={args.name}"]
-    if args.params:
-        if not Path(args.params).is_file():
-            raise CliError(f"--params {args.params}: no such file")
-        ros += ["--params-file", args.params]
-    extra = list(args.ros_args)
-    if extra and extra[0] == "--ros-args":
-        extra = extra[1:]
-    ros += extra
-    import importlib
-
-    return int(importlib.import_module(module).main(ros))
-
-
 def add_parser(sub) -> None:
     p = sub.add_parser("demo", help="run the ROS 2 node suite on one walk (separate processes)")
     p.add_argument("--goal", nargs=3, type=float, default=(0.5, 0.2, 0.5),
@@ -540,10 +519,3 @@ def add_parser(sub) -> None:
     p.add_argument("--timeout", type=float, default=600.0, help="give up after this many s")
     p.add_argument("--out", default="demo_out", help="output directory (default demo_out)")
     p.set_defaults(func=_cmd_demo)
-    n = sub.add_parser("node", help="start one node of the suite alone (for a distributed graph)")
-    n.add_argument("name", help="nao_hal, footstep_planner, preview_controller, pik_stage1, "
-                                "pik_stage2, zmp_estimator or head_tracker")
-    n.add_argument("--params", help="nodes YAML (default params/nodes.yaml; nao_hal: "
-                                    "params/nao_hal.yaml)")
-    n.add_argument("ros_args", nargs="*", help="--ros-args ... (after --)")
-    n.set_defaults(func=_cmd_node)
