@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Create .venv/ at the repository root with a Python the ROS 2 Jazzy wheels support
-# (3.12 preferred, 3.11 accepted) and install the pinned dependencies; a no-op when done.
+# (3.12 preferred, 3.11 accepted) and install every pinned set (requirements.txt: the runtime,
+# test, bench and dev sets of requirements/) plus wpg itself, editable; a no-op when done.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 lock="$root/requirements.txt"
-stamp="$venv/.wpg-installed-$(sha256sum "$lock" "$root/pyproject.toml" | sha256sum | cut -c1-16)"
+# The stamp names a hash of everything the install reads: a change to any pin redoes it.
+stamp="$venv/.wpg-installed-$(cd "$root" && sha256sum requirements.txt requirements/*.txt \
+  pyproject.toml setup.py | sha256sum | cut -c1-16)"
 
 find_python() {
   # Candidates in order of preference; each must really run (a pyenv shim may exist but fail).
