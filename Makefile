@@ -6,7 +6,10 @@ BACKEND ?= mujoco
 GOAL ?= 0.5 0.2 0.5
 LANDMARK ?= 1 1 0.5
 
-.PHONY: setup demo test bench results clean
+# What ruff lints and formats; mypy's files are pyproject.toml's [tool.mypy] files.
+LINT_PATHS := src test bench scripts setup.py
+
+.PHONY: setup demo test bench results lint format clean
 
 setup:
 	@bash scripts/setup_venv.sh
@@ -24,5 +27,18 @@ results: setup
 bench: setup
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
+# ruff check, ruff format --check and mypy, each run; fails when any fails.
+lint: setup
+	@rc=0; \
+	echo "== ruff check"; $(VENV)/bin/ruff check $(LINT_PATHS) || rc=1; \
+	echo "== ruff format --check"; $(VENV)/bin/ruff format --check $(LINT_PATHS) || rc=1; \
+	echo "== mypy"; $(VENV)/bin/mypy || rc=1; \
+	exit $$rc
+
+# Rewrites files: the safe autofixes (import order, pyupgrade), then the formatter.
+format: setup
+	$(VENV)/bin/ruff check --fix $(LINT_PATHS)
+	$(VENV)/bin/ruff format $(LINT_PATHS)
+
 clean:
-	rm -rf runs .pytest_cache
+	rm -rf runs .pytest_cache .ruff_cache .mypy_cache build
