@@ -125,6 +125,13 @@ def _merge(base: dict, changes: dict) -> dict:
     return out
 
 
+def _default_of(f: dataclasses.Field) -> Any:
+    """The value of ``f``'s default factory (every params field has a default or a factory)."""
+    if f.default_factory is dataclasses.MISSING:
+        raise TypeError(f"params field {f.name!r} has neither a default nor a default factory")
+    return f.default_factory()
+
+
 def from_dict(cls, raw: dict, where: str = ""):
     """Build dataclass ``cls`` from ``raw``, converting nested sections and checking types."""
     if not isinstance(raw, dict):
@@ -136,7 +143,7 @@ def from_dict(cls, raw: dict, where: str = ""):
     kwargs = {}
     for name, value in raw.items():
         f = fields[name]
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = f.default if f.default is not dataclasses.MISSING else _default_of(f)
         label = f"{where}.{name}" if where else name
         if dataclasses.is_dataclass(default):
             kwargs[name] = from_dict(type(default), value, label)

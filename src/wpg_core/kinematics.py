@@ -148,7 +148,8 @@ def geometric_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray,
     return _geometric(model, data, q, _frame_id(model, frame))[0]
 
 
-def _geometric(model, data, q, fid):
+def _geometric(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int
+               ) -> tuple[np.ndarray, np.ndarray]:
     """(J_G, R_c) of frame id ``fid``."""
     pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
     R_c = pin.updateFramePlacement(model, data, fid).rotation

@@ -41,7 +41,7 @@ def frame_trajectories(nao: NaoModel, q: np.ndarray, frames: tuple[str, ...]):
     model = nao.model
     data = model.createData()
     ids = [nao.frame_id[f] for f in frames]
-    out = {f: [] for f in frames}
+    out: dict[str, list[pin.SE3]] = {f: [] for f in frames}
     for qk in q:
         pin.framesForwardKinematics(model, data, qk)
         for f, i in zip(frames, ids):

@@ -170,8 +170,8 @@ def build_model(params: NaoParams) -> pin.Model:
     model = pin.Model()
     model.name = "nao"
     model.gravity = pin.Motion(np.array([0.0, 0.0, -params.gravity, 0.0, 0.0, 0.0]))
-    joint_of_body = {}
-    frame_of_body = {}
+    joint_of_body: dict[int, int] = {}
+    frame_of_body: dict[int, int] = {}
     for b in params.bodies:
         if b.joint is None:
             jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), ROOT_JOINT)

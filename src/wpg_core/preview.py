@@ -96,8 +96,8 @@ class PreviewGains:
         m = SCAN_BLOCK
         pw = np.empty((m + 1, 4, 4))
         pw[0] = np.eye(4)
-        for i in range(1, m + 1):
-            pw[i] = phi @ pw[i - 1]
+        for k in range(1, m + 1):
+            pw[k] = phi @ pw[k - 1]
         i, l = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
         blocks = np.where((l <= i)[..., None, None], pw[np.clip(i - l, 0, m)], 0.0)
         toeplitz = blocks.transpose(0, 2, 1, 3).reshape(4 * m, 4 * m)

@@ -106,6 +106,7 @@ def feet_trajectories(timeline: Timeline, z_elev: float, profile: str = "cubic"
             start[i] = end[i] = (pose.x, pose.y, yaw)
             if seg.kind == "single" and seg.swing_side == side:
                 a, b = seg.swing_from, seg.swing_to
+                assert a is not None and b is not None  # a single-support segment has both
                 turn = float(wrap_angle(b.theta - a.theta))      # shortest angle
                 start[i] = (a.x, a.y, yaw)
                 end[i] = (b.x, b.y, yaw + turn)

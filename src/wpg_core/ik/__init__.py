@@ -99,6 +99,7 @@ class IKResult:
     @cached_property
     def errors(self) -> dict[str, float]:
         """Per-task error norms at ``q`` (m, rad), made on first use."""
+        assert self.task_errors_sq is not None, "IKResult without its task errors"
         return error_dict(self.task_errors_sq, self.posture_ref, self.q)
 
 
@@ -113,6 +114,8 @@ class PrioritizedIK:
         self.solver_name = solver or p.solver
         nv, nj = nao.model.nv, nao.n_joints
         coupled = nao.couple_hip_yaw_pitch
+        self.collision: SelfCollision | None
+        self.solver: CascadeQPSolver | NullspaceSolver
         if self.solver_name == "qp":
             self.collision = SelfCollision(nao, p.collision_security, p.collision_influence,
                                            p.collision_gain)

@@ -322,7 +322,7 @@ class CascadeQPSolver:
             x_new = x + Z @ z
             xj = x_new[6:]
             ok = bool(np.all(xj >= lo - FEAS_TOL) and np.all(xj <= hi + FEAS_TOL))
-            if ok and Ch is not None:
+            if ok and Ch is not None and dh is not None:     # (set together)
                 ok = bool(np.all(Ch @ x_new <= dh + FEAS_TOL))
             if ok and Cs is not None:
                 ok = bool(np.all(Cs @ x_new <= ds + FEAS_TOL))

@@ -32,12 +32,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from ..config import IKParams
 from ..model import NaoModel
+
+if TYPE_CHECKING:
+    from . import IKTargets
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 SIDES = ("left", "right")
@@ -129,6 +133,8 @@ class TaskStack:
     collision) are computed on demand by ``inequalities()``, only by the solver that uses them.
     """
 
+    _fk_data: pin.Data                             # made on first use by frame_translation
+
     def __init__(self, nao: NaoModel, params: IKParams, collision=None):
         self.nao = nao
         self.params = params
@@ -148,20 +154,22 @@ class TaskStack:
         tol = np.array([p.tol_position, p.tol_position, p.tol_orientation, p.tol_position,
                         p.tol_orientation, p.tol_gaze])
         self._tol2 = tol * tol
-        self._tol2_scaled = {}
-        self._reach = {}                           # joint reach per velocity_dt (set_start)
-        self.q_ref = None
-        self.targets = None
-        self._polygon_key = None
+        self._tol2_scaled: dict[float, np.ndarray] = {}
+        self._reach: dict[float, np.ndarray] = {}  # joint reach per velocity_dt (set_start)
+        self.q_ref: np.ndarray | None = None
+        self.targets: IKTargets | None = None
+        self._polygon_key: list[str | bytes] | None = None
         self.bounds = (nao.lower, nao.upper)
-        self._q_kin = None                         # q of the last kinematics, as bytes
-        self._J, self._pose = {}, {}
+        self._q_kin: bytes | None = None           # q of the last kinematics, as bytes
+        self._J: dict[str, np.ndarray] = {}
+        self._pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._E = np.zeros((2, 3))                 # E^-1[:2] of the head, eq. 3.19
         self._E[0, 2] = 1.0
         self._e2 = np.zeros(N_TASK_ROWS)
         self._kin_pass = 0                         # count of kinematics passes
-        self._log = {}                             # side -> ((pass, R_des bytes), log3 error)
-        self._box = None
+        # side -> ((pass, R_des bytes), log3 error)
+        self._log: dict[str, tuple[tuple[int, bytes], np.ndarray]] = {}
+        self._box: tuple[np.ndarray, np.ndarray] | None = None
         self.min_distance = np.inf
         self.polygon = (np.zeros((0, 2)), np.zeros(0))
 
@@ -178,7 +186,7 @@ class TaskStack:
             lo, hi = np.maximum(lo, j0 - reach), np.minimum(hi, j0 + reach)
         self.bounds = (lo, hi)
 
-    def set_targets(self, targets) -> None:
+    def set_targets(self, targets: IKTargets) -> None:
         """New targets for the next ``update`` calls (support polygon cached per contact set)."""
         if targets.support_side not in SIDES:
             raise ValueError(f"support_side must be 'left' or 'right', got {targets.support_side!r}")
@@ -189,7 +197,7 @@ class TaskStack:
                      (f[targets.support_side].translation, f[targets.support_side].rotation),
                      (f[self.floating_side].translation, f[self.floating_side].rotation)]
         h = self.params.contact_height
-        key = []                                                # the feet in contact only
+        key: list[str | bytes] = []                             # the feet in contact only
         for side in SIDES:
             pose = f[side]
             if abs(pose.translation[2]) <= h:
@@ -212,13 +220,15 @@ class TaskStack:
         The kinematics are reused when ``q`` is the configuration of the previous call (the
         warm start of a sample is the last configuration evaluated in the sample before).
         """
+        targets = self.targets
+        assert targets is not None, "set_targets comes before update"
         if q.tobytes() != self._q_kin:
             self._kinematics(q)
         A, e = self.A, self.e
-        A[3:9] = self._J[self.targets.support_side]                   # feet in priority order
+        A[3:9] = self._J[targets.support_side]                        # feet in priority order
         A[9:15] = self._J[self.floating_side]
         np.subtract(self._des[0][0], self._com, out=e[0:3])
-        for row, side, (p_des, R_des) in ((3, self.targets.support_side, self._des[1]),
+        for row, side, (p_des, R_des) in ((3, targets.support_side, self._des[1]),
                                           (9, self.floating_side, self._des[2])):
             p, R = self._pose[side]
             np.subtract(p_des, p, out=e[row:row + 3])                  # eq. 3.2, position
@@ -228,7 +238,7 @@ class TaskStack:
                 cached = self._log[side] = (key, pin.log3(R_des @ R.T))   # orientation, SO(3) log
             e[row + 3:row + 6] = cached[1]
         psi, theta = self._head
-        gaze = self.targets.gaze
+        gaze = targets.gaze
         e[15] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
         e[16] = gaze[1] - theta
         if self.q_ref is not None:

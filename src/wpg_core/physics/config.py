@@ -36,8 +36,10 @@ class PhysicsParams:
     cone: str
     solver_iterations: int
     friction: float
-    solref: tuple[float, float]
-    solimp: tuple[float, float, float]
+    # MuJoCo's contact solref (timeconst, dampratio) and solimp (dmin, dmax, width[, midpoint,
+    # power]), as many numbers as physics.yaml gives: MJCF reads them as written.
+    solref: tuple[float, ...]
+    solimp: tuple[float, ...]
     margin: float
     body_floor: bool
     sole_thickness: float

@@ -165,6 +165,7 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
 
     actuators = []
     for b in nao.bodies[1:]:
+        assert b.joint is not None  # bodies[1:] are the jointed ones (bodies[0]: the torso)
         s = physics.servos[b.joint]
         actuators.append("    <position " + _attrs(
             name=b.joint, joint=b.joint, kp=f"{s.kp:.9g}", kv=f"{s.kv:.9g}",

@@ -135,7 +135,7 @@ class NaoSim:
         self._kv_over_kp = np.array([self.physics.servos[j].kv / self.physics.servos[j].kp
                                      for j in JOINT_NAMES])
         self._last_setpoint = np.zeros(len(JOINT_NAMES))
-        self._last_targets = None
+        self._last_targets: np.ndarray | None = None
 
     # -- configuration ----------------------------------------------------------------------
     def qpos_from_pin(self, q_pin) -> np.ndarray:
@@ -232,7 +232,7 @@ class NaoSim:
 
     def foot_contacts(self) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
         """side -> [(point, force on the foot)] of its sole's floor contacts, world frame."""
-        out = {s: [] for s in SIDES}
+        out: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {s: [] for s in SIDES}
         geom_side = {g: s for s, g in self.sole_geom.items()}
         for i in range(self.data.ncon):
             c = self.data.contact[i]
@@ -449,7 +449,8 @@ def replay_joints(q_start, joint_targets, sample_time: float, times=None, sim=No
     for _ in range(int(round(sim.physics.settle_time / sample_time))):
         sim.step(targets[0], sample_time)
     N = K + n_hold
-    rows = {k: [] for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je")}
+    rows: dict[str, list] = {
+        k: [] for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je")}
     fell, fell_time = False, None
     step = max(1, N // 50)
     for k in range(N):
