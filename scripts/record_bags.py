@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Regenerate the reference bags in bags/ by running the node suite (wpg_ros.cli.demo.run_suite).
+"""Regenerate the reference bags in bags/ by running the node suite (launch.run_suite).
 
     .venv/bin/python scripts/record_bags.py [--only footsteps_short|goal_short]
 
@@ -12,15 +12,11 @@ the /joint_commands with the recorded ones.
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
 BAGS = ROOT / "bags"
-LANDMARK = (1.0, 1.0, 0.5)
 #: absolute sole poses (x, y, theta): the first three steps of the seed's forward table
 FOOTSTEPS_SHORT = [(0.0, 0.1125, 0.0), (0.05, 0.0, 0.0), (0.1, 0.1125, 0.0)]
 GOAL_SHORT = (0.05, 0.0, 0.1)
@@ -42,10 +38,10 @@ def compress(src: Path, dst: Path) -> None:
 
 
 def record(name: str) -> Path:
-    from wpg_ros.cli.demo import run_suite
+    from wpg_ros.runtime.launch import run_suite
 
     with tempfile.TemporaryDirectory(prefix="wpg-bag-") as tmp:
-        run_suite(tmp, landmark=LANDMARK, quiet=True, **RUNS[name])
+        run_suite(tmp, quiet=True, **RUNS[name])   # landmark: params/pattern.yaml's
         BAGS.mkdir(exist_ok=True)
         out = BAGS / f"{name}.mcap"
         compress(Path(tmp) / "run.mcap", out)

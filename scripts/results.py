@@ -13,10 +13,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+from wpg_ros.cli.main import main as wpg
 
-from wpg_ros.cli.main import main as wpg  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 WALKS = ("forward", "backward", "curve", "turn")
 DOCS = ROOT / "docs" / "results"

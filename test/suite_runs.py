@@ -46,11 +46,12 @@ def assert_commands_safe(commands: dict, nao, sample_time: float = 0.01) -> None
 def commands_from_plan_start(path) -> np.ndarray:
     """/joint_commands (K, 22) from the executed plan's start sample to its end."""
     from wpg_core.zmp_reference import build_timeline
-    from wpg_ros.cli.demo import recorded_walk
-    from wpg_msgs_py.pipeline import load_pattern
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_core.config import load_pattern_params
 
-    p = load_pattern(None)
-    data, plan, start, _ = recorded_walk(path)
+    p = load_pattern_params(None)
+    run = read_run(path)
+    data, plan, start = run.series, run.plan, run.plan_start
     n = build_timeline(plan, p.timing, p.sample_time).n_samples
     cmd = data["/joint_commands"]
     return np.array([cmd[k] for k in range(start, start + n)])
@@ -65,7 +66,7 @@ _RUNS: dict[str, tuple] = {}
 def footsteps_run(tmp_path_factory):
     """The inputs of bags/footsteps_short.mcap walked by the suite (run_suite)."""
     if "footsteps" not in _RUNS:
-        from wpg_ros.cli.demo import run_suite
+        from wpg_ros.runtime.launch import run_suite
 
         footsteps, _, landmark = bag_inputs(BAGS / "footsteps_short.mcap")
         out = tmp_path_factory.mktemp("footsteps_run")

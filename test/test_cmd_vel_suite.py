@@ -16,7 +16,8 @@ TWIST = (0.05, 0.0, 0.1)      # m/s forward, rad/s left: 3.5 cm and 0.07 rad per
 
 def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     from wpg_msgs_py.convert import soles_from_pose_array
-    from wpg_ros.cli.demo import recorded_walk, run_suite
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_ros.runtime.launch import run_suite
     from wpg_ros.recording.mcap_io import read_messages
 
     summary = run_suite(tmp_path, cmd_vel=TWIST, cmd_vel_time=4.0, quiet=True)
@@ -43,7 +44,7 @@ def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     assert summary["foot_placement_error_max"] < 1e-3
     assert summary["gaze_error_max_deg"] < 1.0
     assert summary["zmp_error_stage2"]["max"] < summary["zmp_error_stage1"]["max"] / 5
-    data, plan, start, _ = recorded_walk(tmp_path / "run.mcap")
+    data = read_run(tmp_path / "run.mcap").series
     assert_commands_safe(data["/joint_commands"], NaoModel())
     com = data["/wpg/com/corrected"]
     c = np.array([com[k][:2] for k in sorted(com)])

@@ -15,7 +15,7 @@ from wpg_core.footsteps import FootstepTable, initial_stance, plan_from_table
 from wpg_core.ik import PrioritizedIK
 from wpg_core.online import OnlinePattern
 from wpg_core.pattern import PatternGenerator, PikStream, start_configuration
-from wpg_ros.nodes.zmp_estimator import ZmpStream
+from wpg_core.zmp_streams import ZmpStream
 
 LANDMARK = np.array([1.0, 1.0, 0.5])
 #: the seed's forward table, first three steps (bags/footsteps_short.mcap walks these)
@@ -81,7 +81,8 @@ def test_realtime_suite_gives_the_same_joint_commands(offline, tmp_path):
     feed-forward, so how late or early a command is made cannot change it."""
     from suite_runs import BAGS, assert_commands_safe, bag_inputs
     from wpg_core.model import NaoModel
-    from wpg_ros.cli.demo import recorded_walk, run_suite
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_ros.runtime.launch import run_suite
 
     footsteps, _, landmark = bag_inputs(BAGS / "footsteps_short.mcap")
     run_suite(tmp_path, footsteps=footsteps, landmark=landmark, quiet=True, realtime=True)
@@ -89,4 +90,4 @@ def test_realtime_suite_gives_the_same_joint_commands(offline, tmp_path):
     assert online.shape == offline.final.q[:, 7:].shape
     err = np.abs(online - offline.final.q[:, 7:]).max()
     assert err < 1e-6, f"max |realtime - offline| = {err:.3g} rad"
-    assert_commands_safe(recorded_walk(tmp_path / "run.mcap")[0]["/joint_commands"], NaoModel())
+    assert_commands_safe(read_run(tmp_path / "run.mcap").series["/joint_commands"], NaoModel())

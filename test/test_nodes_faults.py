@@ -194,7 +194,7 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
 
 
 def test_node_dying_mid_walk_is_reported_and_hal_holds(tmp_path):
-    from wpg_ros.cli.demo import DemoError, run_suite
+    from wpg_ros.runtime.launch import DemoError, run_suite
 
     killed = {}
 

@@ -51,18 +51,20 @@ PUBLISH_GOAL = textwrap.dedent(f"""
 
 
 def test_new_goal_mid_walk_replans_continuously(tmp_path):
-    from wpg_ros.cli.demo import recorded_walk, run_suite
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_ros.runtime.launch import run_suite
 
     def send_new_goal(procs, sample):
         procs.start("replan_goal", [sys.executable, "-c", PUBLISH_GOAL])
 
     run_suite(tmp_path, goal=FIRST_GOAL, quiet=True, on_walking=send_new_goal,
               on_walking_sample=0)
-    data, plan, start, landmark = recorded_walk(tmp_path / "run.mcap")
+    run = read_run(tmp_path / "run.mcap")
+    data, plan, landmark = run.series, run.plan, run.landmark
 
     # two plans with the same start: the replan kept the walked prefix and changed the rest
     from wpg_ros.recording.mcap_io import read_messages
-    from wpg_ros.nodes.preview_controller import plan_from_footsteps
+    from wpg_msgs_py.pipeline import plan_from_footsteps
 
     msgs = [m for _, _, m in read_messages(tmp_path / "run.mcap", topics=["/wpg/footsteps"])]
     assert len(msgs) >= 2
@@ -100,8 +102,8 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     # most angular_speed (head_tracker) plus the walk's own head motion, and ends on it
     import pinocchio as pin
 
-    from wpg_ros.runtime.node_base import load_params_section
-    from wpg_msgs_py.pipeline import NODES_PARAMS
+    from wpg_ros.runtime.parameters import load_params_section
+    from wpg_ros.runtime.parameters import NODES_PARAMS
 
     np.testing.assert_allclose(landmark, NEW_LANDMARK)
     speed = load_params_section(NODES_PARAMS, "head_tracker")["angular_speed"]

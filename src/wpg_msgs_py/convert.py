@@ -51,10 +51,6 @@ def time_to_ns(stamp: Time) -> int:
     return int(stamp.sec) * _NS + int(stamp.nanosec)
 
 
-def time_to_sec(stamp: Time) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def to_time(stamp) -> Time:
     """Accept Time, rclpy.time.Time or seconds; return a builtin_interfaces/Time."""
     if isinstance(stamp, Time):

@@ -14,13 +14,16 @@ from pathlib import Path
 import numpy as np
 
 from wpg_core.config import ParamsError, load_pattern_params
-from wpg_core.footsteps import (FootstepError, apply_overrides, load_footstep_table,
-                                scenario_path)
-from wpg_core.model import NaoModel
+from wpg_core.footsteps import (
+    SCENARIOS,
+    FootstepError,
+    apply_overrides,
+    load_footstep_table,
+    scenario_path,
+)
 from wpg_core.metrics import summarize
+from wpg_core.model import NaoModel
 from wpg_core.pattern import PatternGenerator, WalkResult
-
-SCENARIOS = ("forward", "backward", "curve", "turn")
 
 
 class GenerateError(ValueError):
@@ -91,6 +94,7 @@ def write_outputs(result: WalkResult, nao: NaoModel, out: Path, title: str) -> d
 def run(args) -> int:
     from wpg_ros.cli.errors import CliError
     from wpg_ros.recording.progress import ProgressBar
+    from wpg_ros.recording.summary import generate_text
 
     try:
         generator, table, landmark, title = prepare(
@@ -103,32 +107,15 @@ def run(args) -> int:
     result = generator.generate(table, landmark=landmark, stages=args.stages,
                                 progress=ProgressBar())
     summary = write_outputs(result, generator.nao, out, title)
-    print(format_summary(title, summary, out))
+    print(generate_text(title, summary, out))
     return 0
-
-
-def format_summary(title: str, s: dict, out: Path) -> str:
-    e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
-    lines = [f"{title}: {s['samples']} samples at {s['sample_time']} s, "
-             f"computed in {s['compute_time_s']:.2f} s",
-             f"  ZMP error stage 1: rms {1e3 * e1['rms']:.2f} mm, max {1e3 * e1['max']:.2f} mm"]
-    if e2 is not None:
-        lines.append(f"  ZMP error stage 2: rms {1e3 * e2['rms']:.2f} mm, "
-                     f"max {1e3 * e2['max']:.2f} mm  ({e1['max'] / max(e2['max'], 1e-12):.1f}x"
-                     f" lower max)")
-    lines += [f"  support margin min {1e3 * s['support_margin_min']:.1f} mm, gaze error max "
-              f"{s['gaze_error_max_deg']:.2f} deg, foot placement max "
-              f"{1e3 * s['foot_placement_error_max']:.2f} mm, joint-limit violations "
-              f"{s['joint_limit_violations']}",
-              f"  wrote {out}/run.mcap, summary.json, plots/"]
-    return "\n".join(lines)
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("generate", help="run the two-stage pattern generator offline")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
-    src.add_argument("--footsteps", help="a footstep table file (YAML, see CONTRACT.md)")
+    src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
     p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="world point the head keeps aiming at (default: the file's, or params)")
     p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")

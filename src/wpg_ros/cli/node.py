@@ -13,7 +13,7 @@ def run(args) -> int:
 
     if args.name not in NODES:
         raise CliError(f"node {args.name!r}: choose one of {', '.join(NODES)}")
-    module, argv = NODES[args.name]
+    module, _cls, argv = NODES[args.name]
     ros = ["wpg-node", *argv, "--ros-args", "-r", f"__node:={args.name}"]
     if args.params:
         if not Path(args.params).is_file():

@@ -21,8 +21,13 @@ import yaml
 
 from wpg_core.config import ParamsError, load_pattern_params
 from wpg_core.footsteps import FootstepError, FootstepPlan, initial_stance, sole_polygon
-from wpg_core.planner import (PlannerError, head_yaw_along, load_obstacles,
-                              load_planner_config, plan_to_goal)
+from wpg_core.planner import (
+    PlannerError,
+    head_yaw_along,
+    load_obstacles,
+    load_planner_config,
+    plan_to_goal,
+)
 
 
 def relative_steps(plan: FootstepPlan) -> list[list[float]]:
@@ -69,10 +74,10 @@ def plot_plan(plan: FootstepPlan, nao, obstacles, landmark, goal, head_range: fl
             ax.add_patch(Circle(o.vertices[0], o.radius, color="0.5", alpha=0.6))
         else:
             ax.add_patch(Polygon(o.vertices, closed=True, color="0.5", alpha=0.6))
-    for side, foot in plan.initial.items():
+    for foot in plan.initial.values():
         ax.add_patch(Polygon(sole_polygon(foot, nao), closed=True, fill=False, ec="k", lw=1.5))
     colors = {"left": "tab:blue", "right": "tab:red"}
-    for n, foot in enumerate(plan.steps, start=1):
+    for foot in plan.steps:
         ax.add_patch(Polygon(sole_polygon(foot, nao), closed=True, fill=False,
                              ec=colors[foot.side], lw=0.8))
     pts = np.array([[f.x, f.y] for f in plan.soles()])
@@ -158,7 +163,7 @@ def add_parser(sub) -> None:
                    help="goal of the mid-stance frame in world (m, m, rad)")
     p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="world point to keep within the head's yaw range")
-    p.add_argument("--obstacles", help="obstacle file (YAML, see CONTRACT.md)")
+    p.add_argument("--obstacles", help="obstacle file (YAML, see docs/interfaces.md)")
     p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")
     p.add_argument("--planner", help="planner parameters YAML (default params/planner.yaml)")
     p.add_argument("--out", required=True, help="footstep table to write (.yaml)")

@@ -26,9 +26,13 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from wpg_core.footsteps import SCENARIOS
+
 os.environ.setdefault("MUJOCO_GL", "egl")   # before mujoco is first imported
 
-SCENARIOS = ("forward", "backward", "curve", "turn")
+#: what ``--run`` reads of run.mcap
+RUN_TOPICS = ("/joint_commands", "/wpg/base_pose", "/wpg/zmp/reference", "/wpg/zmp/preview",
+              "/wpg/zmp/real", "/landmark")
 
 
 class SimulateError(ValueError):
@@ -36,53 +40,38 @@ class SimulateError(ValueError):
 
 
 # -- the walk to play -------------------------------------------------------------------------
-def recorded_walk(run_dir: Path, nao):
+def walk_from_run(run_dir: Path, nao):
     """A WalkResult-like view of ``run_dir/run.mcap`` (what replay and the metrics read)."""
     import pinocchio as pin
 
-    from wpg_msgs_py.convert import joint_positions, point_from_msg
-    from wpg_ros.recording.mcap_io import McapError, read_messages
+    from wpg_core.config import load_pattern_params
+    from wpg_ros.recording.mcap_io import McapError
+    from wpg_ros.recording.run_reader import RecordingError, read_run
 
     path = run_dir / "run.mcap"
     if not path.is_file():
         raise SimulateError(f"--run {run_dir}: no run.mcap in it")
-    series: dict[str, dict[int, object]] = {}
-    landmark = None
-    topics = ("/joint_commands", "/wpg/base_pose", "/wpg/zmp/reference", "/wpg/zmp/preview",
-              "/wpg/zmp/real", "/landmark")
     try:
-        for topic, _, msg in read_messages(path, topics):
-            if topic == "/landmark":
-                landmark = point_from_msg(msg)
-                continue
-            t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            series.setdefault(topic, {})[t] = msg
+        run = read_run(path, RUN_TOPICS)
+    except RecordingError as exc:
+        raise SimulateError(f"--run {run_dir}: {exc}") from None
     except (McapError, OSError, ValueError) as exc:
         raise SimulateError(f"--run {run_dir}: cannot read run.mcap: {exc}") from None
     for needed in ("/joint_commands", "/wpg/base_pose"):
-        if not series.get(needed):
+        if not run.topic(needed):
             raise SimulateError(f"--run {run_dir}: run.mcap has no {needed}")
-    stamps = sorted(set(series["/joint_commands"]) & set(series["/wpg/base_pose"]))
-    if len(stamps) < 3:
+    joints, base = run.topic("/joint_commands"), run.topic("/wpg/base_pose")
+    samples = sorted(set(joints) & set(base))
+    if len(samples) < 3:
         raise SimulateError(f"--run {run_dir}: fewer than 3 samples with joint commands and "
                             "base poses")
-    times = np.array(stamps) * 1e-9
+    times = np.array(samples) * run.sample_ns * 1e-9
     T = float(np.median(np.diff(times)))
-    q = np.empty((len(stamps), nao.model.nq))
-    for k, t in enumerate(stamps):
-        p = series["/wpg/base_pose"][t].pose
-        q[k, :7] = [p.position.x, p.position.y, p.position.z, p.orientation.x,
-                    p.orientation.y, p.orientation.z, p.orientation.w]
-        try:
-            q[k, 7:] = joint_positions(series["/joint_commands"][t])
-        except ValueError as exc:
-            raise SimulateError(f"--run {run_dir}: /joint_commands at {times[k]:.3f} s: "
-                                f"{exc}") from None
+    q = np.array([np.concatenate([base[k], joints[k]]) for k in samples])
 
     def zmp(topic):
-        got = series.get(topic, {})
-        return np.array([point_from_msg(got[t])[:2] if t in got else (np.nan, np.nan)
-                         for t in stamps])
+        got = run.topic(topic)
+        return np.array([got[k][:2] if k in got else (np.nan, np.nan) for k in samples])
 
     # Phases from the plan itself: a sole more than 1 mm above the floor is swinging.
     data = nao.model.createData()
@@ -99,7 +88,8 @@ def recorded_walk(run_dir: Path, nao):
     return SimpleNamespace(
         times=times, zmp_ref=zmp("/wpg/zmp/reference"), zmp_pc=zmp("/wpg/zmp/preview"),
         final=SimpleNamespace(q=q, zmp_real=zmp_real), phase=np.array(phase),
-        landmark=np.asarray(landmark if landmark is not None else (1.0, 1.0, 0.5), float),
+        landmark=np.asarray(run.landmark if run.landmark is not None
+                            else load_pattern_params(None).landmark, float),
         timeline=SimpleNamespace(sample_time=T))
 
 
@@ -242,29 +232,13 @@ def write_outputs(result, run, nao, out: Path, title: str, source: str) -> dict:
     return summary
 
 
-def format_summary(title: str, s: dict, out: Path) -> str:
-    f = s["final_pose_error"]
-    e = s["zmp_error_vs_reference"]
-    lines = [f"{title}: {'FELL at %.2f s' % s['fell_time'] if s['fell'] else 'did not fall'}; "
-             f"final pose error {100 * f['mid_stance_position']:.1f} cm, "
-             f"{f['mid_stance_yaw_deg']:.1f} deg (mid-stance frame)"]
-    if e is not None:
-        lines.append(f"  measured ZMP (FSR) vs reference: rms {1e3 * e['rms']:.1f} mm, "
-                     f"max {1e3 * e['max']:.1f} mm; support margin min "
-                     f"{1e3 * (s['support_margin_min'] or float('nan')):.1f} mm; single support "
-                     f"inside {s['single_support_inside_pct']:.0f} %")
-    lines.append(f"  wrote {out}/sim.json, plots/zmp_x.png, zmp_y.png, walk.png "
-                 f"({s['pictures']})")
-    return "\n".join(lines)
-
-
 def run(args) -> int:
-    from wpg_ros.cli.errors import CliError
-    from wpg_ros.recording.progress import ProgressBar
-
     from wpg_core.model import NaoModel
     from wpg_core.physics.config import PhysicsParamsError, load_physics_params
     from wpg_core.physics.sim import NaoSim, replay
+    from wpg_ros.cli.errors import CliError
+    from wpg_ros.recording.progress import ProgressBar
+    from wpg_ros.recording.summary import simulate_text
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -276,7 +250,7 @@ def run(args) -> int:
     try:
         if args.run is not None:
             nao = NaoModel()
-            result = recorded_walk(Path(args.run), nao)
+            result = walk_from_run(Path(args.run), nao)
             title, source = Path(args.run).name, f"{args.run}/run.mcap"
         else:
             result, nao, title = planned_walk(args)
@@ -286,7 +260,7 @@ def run(args) -> int:
     sim = NaoSim(nao, physics, landmark=result.landmark)
     sim_run = replay(result, sim=sim, hold=args.hold, progress=ProgressBar())
     summary = write_outputs(result, sim_run, nao, out, title, source)
-    print(format_summary(title, summary, out))
+    print(simulate_text(title, summary, out))
     return 0
 
 
@@ -294,7 +268,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("simulate", help="play a walk in MuJoCo physics (FSR ZMP, falls)")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
-    src.add_argument("--footsteps", help="a footstep table file (YAML, see CONTRACT.md)")
+    src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
     src.add_argument("--run", help="a previous run's directory (its run.mcap)")
     p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
                    help="world point the head keeps aiming at (default: the file's, or params)")

@@ -24,7 +24,6 @@ from __future__ import annotations
 import functools
 import os
 import re
-import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -310,8 +309,6 @@ class McapRosWriter:
         self._closed = True
         return self.path
 
-    finish = close
-
     def abort(self) -> None:
         """Drop the file being written (nothing is left at ``path`` or ``<path>.tmp``)."""
         self._closed = True
@@ -369,8 +366,3 @@ def channel_info(path: str | os.PathLike) -> dict[str, dict]:
                          "schema_encoding": schema.encoding if schema else "",
                          "metadata": dict(ch.metadata), "count": counts.get(cid, 0)}
     return out
-
-
-def now_ns() -> int:
-    """Wall-clock time in ns (for log times of live recordings without a ROS clock)."""
-    return time.time_ns()

@@ -12,9 +12,8 @@ import pinocchio as pin
 
 from wpg_core.model import NaoModel
 from wpg_msgs_py import topics as T
-from wpg_msgs_py.convert import (joint_state, point_stamped, pose_stamped_from_se3,
-                                 time_from_ns)
-from wpg_ros.nodes.footstep_planner import footsteps_msg
+from wpg_msgs_py.convert import joint_state, point_stamped, pose_stamped_from_se3, time_from_ns
+from wpg_msgs_py.pipeline import footsteps_msg
 from wpg_ros.recording.mcap_io import McapRosWriter
 
 

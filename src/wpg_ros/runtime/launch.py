@@ -1,4 +1,6 @@
-"""Start the node suite: every node as its own process (wpg demo), or all in one process (tests).
+"""The launcher: start the node suite, every node as its own process (:func:`start_suite`), and
+run one walk with it (:func:`run_suite`, what ``wpg demo`` does); or build the nodes in one
+process (:func:`node_factory`, tests).
 
 Node graph (topics in ../README, "Node suite")::
 
@@ -15,50 +17,53 @@ Node graph (topics in ../README, "Node suite")::
 
 from __future__ import annotations
 
+import importlib
+import json
+import time
 from collections.abc import Mapping
+from pathlib import Path
 
-from wpg_msgs_py.pipeline import NODES_PARAMS
+import numpy as np
 
-#: node name -> (module, extra argv)
-NODES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "nao_hal": ("wpg_ros.hal.nao_hal", ()),
-    "footstep_planner": ("wpg_ros.nodes.footstep_planner", ()),
-    "head_tracker": ("wpg_ros.nodes.head_tracker", ()),
-    "zmp_estimator": ("wpg_ros.nodes.zmp_estimator", ()),
-    "pik_stage1": ("wpg_ros.nodes.pik_solver", ("--stage", "1")),
-    "pik_stage2": ("wpg_ros.nodes.pik_solver", ("--stage", "2")),
-    "preview_controller": ("wpg_ros.nodes.preview_controller", ()),
+from wpg_ros.runtime.parameters import NODES_PARAMS, load_params_section
+
+#: node name -> (module, node class, extra argv of ``python -m module``)
+NODES: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    "nao_hal": ("wpg_ros.hal.nao_hal", "NaoHal", ()),
+    "footstep_planner": ("wpg_ros.nodes.footstep_planner", "FootstepPlannerNode", ()),
+    "head_tracker": ("wpg_ros.nodes.head_tracker", "HeadTrackerNode", ()),
+    "zmp_estimator": ("wpg_ros.nodes.zmp_estimator", "ZmpEstimatorNode", ()),
+    "pik_stage1": ("wpg_ros.nodes.pik_solver", "PikSolverNode", ("--stage", "1")),
+    "pik_stage2": ("wpg_ros.nodes.pik_solver", "PikSolverNode", ("--stage", "2")),
+    "preview_controller": ("wpg_ros.nodes.preview_controller", "PreviewControllerNode", ()),
 }
 SUITE = tuple(NODES)
 
+SETTLE_SAMPLES = 30          # after the plan's end: the CoM must be still for this many samples
+STILL_SPEED = 1e-4           # m/s
+RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
+
+
+class DemoError(RuntimeError):
+    """A failed run (one line first)."""
+
 
 def node_factory(name: str, params_file=None, **kwargs):
-    """A callable building node ``name`` (for run_node or an in-process executor)."""
-    params_file = params_file or NODES_PARAMS
-    if name == "nao_hal":
-        from wpg_ros.hal.nao_hal import NaoHal
-        return lambda: NaoHal(**kwargs) if params_file == NODES_PARAMS else NaoHal(params_file,
-                                                                                  **kwargs)
-    if name in ("pik_stage1", "pik_stage2"):
-        from wpg_ros.nodes.pik_solver import PikSolverNode
-        return lambda: PikSolverNode(int(name[-1]), params_file, **kwargs)
-    module = {"footstep_planner": ("footstep_planner", "FootstepPlannerNode"),
-              "head_tracker": ("head_tracker", "HeadTrackerNode"),
-              "zmp_estimator": ("zmp_estimator", "ZmpEstimatorNode"),
-              "preview_controller": ("preview_controller", "PreviewControllerNode")}.get(name)
-    if module is None:
+    """A callable building node ``name`` in this process (for an in-process executor);
+    ``params_file``: its parameter file (default: the node's own, params/nodes.yaml or
+    params/nao_hal.yaml)."""
+    if name not in NODES:
         raise KeyError(f"unknown node {name!r}; nodes: {', '.join(SUITE)}")
-    import importlib
-
-    cls = getattr(importlib.import_module(f"wpg_ros.nodes.{module[0]}"), module[1])
+    module, class_name, _argv = NODES[name]
+    cls = getattr(importlib.import_module(module), class_name)
+    if name.startswith("pik_stage"):
+        return lambda: cls(int(name[-1]), params_file, **kwargs)
     return lambda: cls(params_file, **kwargs)
 
 
 def realtime_overrides(params_file=None) -> dict[str, dict]:
     """The ``-p`` overrides of each node in real time (``wpg_demo.realtime`` of the nodes
     YAML: SCHED_FIFO priorities, the preview controller's start delay)."""
-    from wpg_ros.runtime.node_base import load_params_section
-
     out: dict[str, dict] = {}
     for key, value in load_params_section(params_file or NODES_PARAMS, "wpg_demo").items():
         head, _, rest = key.partition(".")
@@ -77,7 +82,7 @@ def start_suite(procs, *, params_file=None, hal_params: Mapping | None = None,
     :func:`realtime_overrides` (under those). Returns the node names."""
     names = []
     extra = realtime_overrides(params_file) if realtime else {}
-    for name, (module, argv) in NODES.items():
+    for name, (module, _cls, argv) in NODES.items():
         if name in skip:
             continue
         params = dict(extra.get(name, {}))
@@ -88,3 +93,260 @@ def start_suite(procs, *, params_file=None, hal_params: Mapping | None = None,
         procs.start_node(module, name=name, params=params, params_file=pf, args=list(argv))
         names.append(name)
     return names
+
+
+# --------------------------------------------------------------------------- one walk
+
+class Monitor:
+    """The launcher's own node: publishes the inputs, follows the walk, collects errors."""
+
+    def __init__(self, context, t_ns: int, pattern):
+        import rclpy
+
+        from wpg_msgs_py.topics import COM_CORRECTED, DIAGNOSTICS, FOOTSTEPS, JOINT_COMMANDS
+
+        self.node = rclpy.create_node("wpg_demo", context=context,
+                                      start_parameter_services=False)
+        from wpg_ros.runtime.executor import LeanExecutor
+
+        self.executor = LeanExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.t_ns, self.pattern = t_ns, pattern
+        self.errors: list[str] = []
+        self.warnings: list[str] = []
+        self.planner_status = ""
+        self.plan_msg = None
+        self.last_command = None
+        self.commands = 0
+        self.com: list[tuple[int, np.ndarray]] = []
+        self._pubs = {}
+        n = self.node
+        n.create_subscription(DIAGNOSTICS.type, DIAGNOSTICS.name, self._on_diag, DIAGNOSTICS.qos)
+        n.create_subscription(FOOTSTEPS.type, FOOTSTEPS.name, self._on_plan, FOOTSTEPS.qos)
+        n.create_subscription(JOINT_COMMANDS.type, JOINT_COMMANDS.name, self._on_cmd,
+                              JOINT_COMMANDS.qos)
+        n.create_subscription(COM_CORRECTED.type, COM_CORRECTED.name, self._on_com,
+                              COM_CORRECTED.qos)
+
+    def publish(self, topic, msg) -> None:
+        pub = self._pubs.get(topic.name)
+        if pub is None:
+            pub = self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name,
+                                                                     topic.qos)
+        pub.publish(msg)
+
+    def wait_subscribers(self, topic, n: int, procs, timeout: float) -> None:
+        if topic.name not in self._pubs:
+            self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name,
+                                                               topic.qos)
+        pub = self._pubs[topic.name]
+        procs.wait_for(lambda: pub.get_subscription_count() >= n, timeout,
+                       f"{n} subscriber(s) on {topic.name}", spin=self.spin)
+
+    def spin(self, t: float = 0.02) -> None:
+        self.executor.spin_once(timeout_sec=t)
+
+    def _on_diag(self, msg) -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus
+
+        for st in msg.status:
+            if st.name.lstrip("/") == "footstep_planner":
+                self.planner_status = st.message
+            text = f"{st.name.lstrip('/')}: {st.message}"
+            if st.level == DiagnosticStatus.ERROR and text not in self.errors:
+                self.errors.append(text)
+            elif st.level == DiagnosticStatus.WARN and text not in self.warnings:
+                self.warnings.append(text)
+
+    def _on_plan(self, msg) -> None:
+        self.plan_msg = msg
+
+    def _on_cmd(self, msg) -> None:
+        from wpg_msgs_py.pipeline import sample_index
+
+        self.last_command = sample_index(msg.header.stamp, self.t_ns)
+        self.commands += 1
+
+    def _on_com(self, msg) -> None:
+        from wpg_msgs_py.pipeline import sample_index
+
+        self.com.append((sample_index(msg.header.stamp, self.t_ns),
+                         np.array([msg.point.x, msg.point.y])))
+        del self.com[:-SETTLE_SAMPLES - 1]
+
+    def plan_window(self):
+        """(start, end) samples of the plan being executed, or None."""
+        if self.plan_msg is None:
+            return None
+        from wpg_core.zmp_reference import build_timeline
+        from wpg_msgs_py.pipeline import plan_from_footsteps, sample_index
+
+        plan = plan_from_footsteps(self.plan_msg)
+        start = sample_index(self.plan_msg.header.stamp, self.t_ns)
+        n = build_timeline(plan, self.pattern.timing, self.pattern.sample_time).n_samples
+        return start, start + n
+
+    def still(self) -> bool:
+        if len(self.com) <= SETTLE_SAMPLES:
+            return False
+        c = np.array([p for _, p in self.com])
+        speed = np.linalg.norm(np.diff(c, axis=0), axis=1).max() / self.pattern.sample_time
+        return speed < STILL_SPEED
+
+    def close(self) -> None:
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=None,
+              obstacles=None, cmd_vel=None, cmd_vel_time: float = 5.0, plots: bool = False,
+              realtime: bool = False, timeout: float = 300.0, quiet: bool = False,
+              node_params=None, hal_params=None, fail_on_error: bool = True,
+              expect_walk: bool = True, on_walking=None, on_walking_sample: int = 50) -> dict:
+    """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
+
+    1. starts nao_hal (lock-step simulated time, or ``realtime``), the six pipeline nodes and
+       the recorder, each as its own process (a ProcessGroup in a DDS domain of its own:
+       wpg_ros.runtime.env), and waits until they are on the graph;
+    2. publishes ``/landmark`` (default: ``params/pattern.yaml`` ``landmark``) and the goal
+       (``/goal_pose``, ``/wpg/footstep_goals`` or ``/cmd_vel``), prints the progress while the
+       robot walks, and waits until the plan has ended and the CoM is still;
+    3. stops the recorder (run.mcap is complete only then), then every other process: on
+       success, on failure (an ERROR on /diagnostics, a dead node, a timeout) and on Ctrl-C;
+    4. computes summary.json from the recorded topics
+       (:func:`wpg_ros.recording.summary.summary_from_mcap`; ``plots``: also plots/).
+
+    ``footsteps``: absolute sole poses (x, y, θ) to walk via /wpg/footstep_goals instead of a
+    goal. ``obstacles``: the contract's obstacle list (``[{circle: ...}, {polygon: ...}]``),
+    sent on /wpg/obstacles before the goal. ``cmd_vel``: (v_x, v_y, ω) instead of a goal, sent
+    on /cmd_vel; ``cmd_vel_time`` s into the walk an all-zero twist stops it.
+    ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
+    (fault and replanning tests).
+    Raises DemoError on a fault (after stopping every process; no summary written).
+    """
+    import rclpy
+    from rclpy.context import Context
+
+    from wpg_core.config import load_pattern_params
+    from wpg_msgs_py.convert import (
+        obstacle_markers,
+        point_stamped,
+        pose_array_from_soles,
+        pose_stamped_from_xytheta,
+        twist_msg,
+    )
+    from wpg_msgs_py.pipeline import period_ns
+    from wpg_msgs_py.topics import (
+        CLOCK_TOPIC,
+        CMD_VEL,
+        FOOTSTEP_GOALS,
+        GOAL_POSE,
+        LANDMARK,
+        OBSTACLES,
+        TOPICS,
+    )
+    from wpg_ros.recording.run_reader import RecordingError
+    from wpg_ros.recording.summary import summary_from_mcap
+    from wpg_ros.runtime.env import ros_environment
+    from wpg_ros.runtime.processes import ProcessError, ProcessGroup
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    pattern = load_pattern_params(None)
+    if landmark is None:
+        landmark = pattern.landmark
+    t_ns = period_ns(pattern)
+    mcap_path = out / "run.mcap"
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    topics = [t.name for t in TOPICS if t is not CLOCK_TOPIC] + list(RECORD_EXTRA)
+    hal = {"mode": "realtime" if realtime else "lockstep",
+           # lock-step: the pipeline's start-up burst (N_L + 2 samples) must not trip the watchdog
+           "watchdog_periods": 3 if realtime else 100, **(hal_params or {})}
+    t_wall = time.monotonic()
+    with ros_environment() as env, ProcessGroup(env, log_dir=out / "logs",
+                                                sigint_timeout=5.0) as procs:
+        names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
+        recorder = procs.start_node("wpg_ros.nodes.recorder", name="wpg_recorder",
+                                    args=["--out", str(mcap_path), "--topics", *topics],
+                                    params={"use_sim_time": True})
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+        mon = Monitor(ctx, t_ns, pattern)
+        try:
+            say(f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
+                f"{env['ROS_DOMAIN_ID']}), waiting for the graph ...")
+            procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
+            mon.wait_subscribers(LANDMARK, 2, procs, 30.0)       # head_tracker + recorder
+            mon.publish(LANDMARK, point_stamped(landmark, 0.0))
+            if obstacles:
+                mon.wait_subscribers(OBSTACLES, 2, procs, 30.0)  # planner + recorder
+                mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
+                procs.wait_for(lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
+                               30.0, "footstep_planner to take the obstacles", spin=mon.spin)
+            stop_at = None
+            if footsteps is not None:
+                topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
+            elif cmd_vel is not None:
+                topic, msg = CMD_VEL, twist_msg(*cmd_vel)
+                stop_at = int(round(cmd_vel_time / pattern.sample_time))
+            else:
+                topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
+            mon.wait_subscribers(topic, 2, procs, 30.0)          # planner + recorder
+            mon.publish(topic, msg)
+            say(f"wpg demo: sent {topic.name}; walking ...")
+            deadline = time.monotonic() + timeout
+            last_print = 0.0
+            window = None
+            while True:
+                procs.check()
+                mon.spin(0.02)
+                if fail_on_error and mon.errors:
+                    raise DemoError(mon.errors[0])
+                window = mon.plan_window() or window
+                if (stop_at is not None and window is not None and mon.last_command
+                        is not None and mon.last_command >= window[0] + stop_at):
+                    mon.publish(CMD_VEL, twist_msg())      # all zeros: stop in a still stance
+                    say("wpg demo: sent a zero /cmd_vel; stopping ...")
+                    stop_at = None
+                if (on_walking is not None and window is not None and mon.last_command
+                        is not None and mon.last_command >= window[0] + on_walking_sample):
+                    on_walking(procs, mon.last_command - window[0])
+                    on_walking = None
+                if window is not None and mon.last_command is not None:
+                    done = (mon.last_command >= window[1] + SETTLE_SAMPLES and mon.still()
+                            and stop_at is None)
+                    if time.monotonic() - last_print > 2.0:
+                        last_print = time.monotonic()
+                        k = mon.last_command - window[0]
+                        say(f"  sample {k}/{window[1] - window[0]} of the walk "
+                            f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)")
+                    if done:
+                        break
+                if not expect_walk and mon.errors:
+                    break
+                if time.monotonic() > deadline:
+                    what = "the plan" if window is None else "the end of the walk"
+                    raise DemoError(f"timed out after {timeout:.0f} s waiting for {what}"
+                                    + (f" ({mon.errors[0]})" if mon.errors else ""))
+            compute = time.monotonic() - t_wall
+            code = recorder.stop()
+            if code != 0:
+                raise DemoError(f"the recorder exited with status {code}: "
+                                f"{recorder.output_tail(5)}")
+        except ProcessError as exc:
+            raise DemoError(str(exc).splitlines()[0] + "\n" + str(exc)) from None
+        finally:
+            mon.close()
+            ctx.try_shutdown()
+    if not mcap_path.is_file():
+        raise DemoError(f"{mcap_path} was not written")
+    try:
+        summary = summary_from_mcap(mcap_path, out / "plots" if plots else None)
+    except RecordingError as exc:
+        raise DemoError(str(exc)) from None
+    summary["compute_time_s"] = compute
+    summary["warnings"] = mon.warnings
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    tmp.replace(out / "summary.json")
+    return summary
