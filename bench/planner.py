@@ -16,8 +16,8 @@ import numpy as np
 from wpg_core.config import load_pattern_params
 from wpg_core.footsteps import FootstepError, initial_stance, validate_plan
 from wpg_core.model import NaoModel
-from wpg_core.planner import (PlannerError, _poly_distance, circle, load_planner_config,
-                              plan_to_goal, polygon)
+from wpg_core.planner import PlannerError, circle, load_planner_config, plan_to_goal, polygon
+from wpg_core.planner.distance import distance_to_obstacle
 
 OBSTACLES = [circle((0.8, 0.45), 0.15), circle((1.6, -0.35), 0.2),
              polygon([(1.3, 0.35), (1.6, 0.35), (1.6, 0.6), (1.3, 0.6)]),
@@ -34,8 +34,8 @@ def clearance_violations(plan, nao, obstacles, margin):
         sole = foot.to_world(corners)[None]
         seg = np.array([[old.to_world(c), foot.to_world(c)]])
         for o in obstacles:
-            if (_poly_distance(sole, o)[0] < margin - 1e-9
-                    or _poly_distance(seg, o)[0] < half + margin - 1e-9):
+            if (distance_to_obstacle(sole, o)[0] < margin - 1e-9
+                    or distance_to_obstacle(seg, o)[0] < half + margin - 1e-9):
                 bad += 1
         feet[foot.side] = foot
     return bad
@@ -48,7 +48,7 @@ def main():
                     help="max_expansions for the random sets (bounds a walled-in goal's search)")
     args = ap.parse_args()
     nao, params, cfg = NaoModel(), load_pattern_params(None), load_planner_config()
-    longest = cfg.step_x[1]
+    longest = cfg.step_x.max
 
     goal = (3.0, 0.05, 0.0)
     times, setup, search, plan = [], [], [], None

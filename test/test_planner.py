@@ -101,7 +101,7 @@ def _obs_dict(o):
 def test_open_floor_step_count_near_lower_bound(goal, params, nao, cfg):
     plan = plan_to_goal(initial_stance(), goal, params, nao)
     validate_plan(plan, nao, params.com_height)
-    bound = math.hypot(goal[0], goal[1] - 0.05) / cfg.step_x[1]
+    bound = math.hypot(goal[0], goal[1] - 0.05) / cfg.step_x.max
     assert len(plan.steps) <= 1.2 * bound, (len(plan.steps), bound)
     # ends side by side at the goal
     left, right = [f for f in plan.steps if f.side == "left"][-1], \
@@ -265,23 +265,23 @@ def test_wpg_plan_refuses_goal_in_obstacle(tmp_path, capsys):
 
 
 def test_point_distance_to_obstacles_by_hand_and_as_a_degenerate_segment():
-    """The floor grid's point path of _poly_distance: hand-worked values, and the same as the
-    segment path on a zero-length segment."""
-    from wpg_core.planner import _poly_distance
+    """The floor grid's point path of distance_to_obstacle: hand-worked values, and the same as
+    the segment path on a zero-length segment."""
+    from wpg_core.planner.distance import distance_to_obstacle
 
     square = polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
     disc = circle([0.0, 0.0], 0.5)
     pts = np.array([[2.0, 0.5], [2.0, 2.0], [0.5, 0.5], [-0.3, 0.5], [0.0, -2.0]])
-    np.testing.assert_allclose(_poly_distance(pts[:, None, :], square),
+    np.testing.assert_allclose(distance_to_obstacle(pts[:, None, :], square),
                                [1.0, math.sqrt(2.0), 0.0, 0.3, 2.0], atol=1e-12)
-    np.testing.assert_allclose(_poly_distance(pts[:, None, :], disc),
+    np.testing.assert_allclose(distance_to_obstacle(pts[:, None, :], disc),
                                np.hypot(pts[:, 0], pts[:, 1]) - 0.5, atol=1e-12)
     rng = np.random.default_rng(3)
     p = rng.uniform(-2, 3, size=(200, 2))
     for obs in (square, disc, polygon([[0.2, 0.1], [0.9, 0.4], [0.1, 0.8]])):
         seg = np.repeat(p[:, None, :], 2, axis=1)
-        np.testing.assert_allclose(_poly_distance(p[:, None, :], obs),
-                                   _poly_distance(seg, obs), atol=1e-12)
+        np.testing.assert_allclose(distance_to_obstacle(p[:, None, :], obs),
+                                   distance_to_obstacle(seg, obs), atol=1e-12)
 
 
 def _random_obstacles(rng, n=4):
@@ -301,12 +301,12 @@ def test_floor_grid_clearance_brackets_the_exact_distance_and_open_floor_distanc
     """The grid's clearance bounds (nearest cell ∓ half a cell diagonal) hold the exact distance
     from a point to the nearest obstacle (independent geometry above); on open floor its path
     distance is at most the straight line (the shortest way there)."""
-    from wpg_core.planner import _ARRIVAL, _FloorGrid
+    from wpg_core.planner.floor_grid import ARRIVAL_DISTANCE, FloorGrid
 
     rng = np.random.default_rng(11)
     obs = _random_obstacles(rng)
     goals = [np.array([1.5, 0.1]), np.array([1.5, 0.0])]
-    grid = _FloorGrid([np.zeros(2)] + goals, obs, 0.06, goals, 0.04, 0.8, _ARRIVAL)
+    grid = FloorGrid([np.zeros(2)] + goals, obs, 0.06, goals, 0.04, 0.8, ARRIVAL_DISTANCE)
     pts = rng.uniform([-1.2, -1.5], [2.6, 1.5], size=(400, 2))   # some off the grid
     look = grid.lookup(pts)
     for p, row in zip(pts, look):
@@ -314,7 +314,7 @@ def test_floor_grid_clearance_brackets_the_exact_distance_and_open_floor_distanc
         assert row[2] - 1e-12 <= max(exact, 0.0) <= row[5] + 1e-12, (p, row[2], exact, row[5])
     # open floor: one small obstacle far behind the robot
     far = [circle((-0.6, 0.0), 0.05)]
-    grid = _FloorGrid([np.zeros(2)] + goals, far, 0.06, goals, 0.04, 0.8, _ARRIVAL)
+    grid = FloorGrid([np.zeros(2)] + goals, far, 0.06, goals, 0.04, 0.8, ARRIVAL_DISTANCE)
     pts = rng.uniform([0.0, -0.6], [2.3, 0.6], size=(300, 2))
     look = grid.lookup(pts)
     for k, g in enumerate(goals):
@@ -326,22 +326,23 @@ def test_grid_shortcuts_of_the_obstacle_test_agree_with_exact_geometry(params, n
     rest) is kept exactly when its landing sole is ≥ margin and its swing sweep ≥ half the sole
     width + margin from every obstacle (independent geometry above)."""
     from wpg_core.footsteps import Footstep, other
-    from wpg_core.planner import _lattice, _Search
+    from wpg_core.planner.lattice import step_lattice
+    from wpg_core.planner.search import FootstepSearch
 
     rng = np.random.default_rng(5)
     half = 0.5 * (nao.sole.inner + nao.sole.outer)
-    lat = _lattice(cfg, nao, params.com_height)
+    lat = step_lattice(cfg, nao, params.com_height)
     checked = kept = 0
     for _ in range(12):
         obs = _random_obstacles(rng, 5)
-        search = _Search(initial_stance(), np.array([1.5, 0.05]), 0.0, params, nao, cfg, obs,
-                         None)
+        search = FootstepSearch(initial_stance(), np.array([1.5, 0.05]), 0.0, params, nao, cfg,
+                                obs, None)
         od = [_obs_dict(o) for o in obs]
         for _ in range(6):
             side_f = "left" if rng.random() < 0.5 else "right"
             f = np.r_[rng.uniform([0.0, -0.5], [1.0, 0.5]), rng.uniform(-math.pi, math.pi)]
             # the swing foot's previous pose: a lattice step behind the support foot
-            act = lat.side_acts[other(side_f)][rng.integers(len(lat.acts))]
+            act = lat.side_actions[other(side_f)][rng.integers(len(lat.actions))]
             c, s = math.cos(f[2]), math.sin(f[2])
             o = np.array([f[0] + c * -act[0] - s * act[1], f[1] + s * -act[0] + c * act[1],
                           f[2] - act[2]])
@@ -365,18 +366,18 @@ def test_grid_shortcuts_of_the_obstacle_test_agree_with_exact_geometry(params, n
 
 
 def test_abs_wrap_is_the_distance_to_the_nearest_full_turn():
-    from wpg_core.planner import _abs_wrap
+    from wpg_core.planner.heuristic import abs_wrap
 
     x = np.random.default_rng(2).uniform(-20.0, 20.0, size=(3, 50))
     want = np.array([[abs(math.remainder(v, 2.0 * math.pi)) for v in row] for row in x])
-    np.testing.assert_allclose(_abs_wrap(x.copy()), want, atol=1e-12)
+    np.testing.assert_allclose(abs_wrap(x.copy()), want, atol=1e-12)
 
 
 def test_polygon_clearance_test_agrees_with_exact_distance():
     """The search's exact test against a polygon (separating axis + vertex-edge distances) says
     'clear' exactly when the independent distance above is at least the required gap, for
     soles (rectangles) and swing segments, zero-length ones included."""
-    from wpg_core.planner import _clear_of_polygon, _polygon_axes
+    from wpg_core.planner.distance import clear_of_polygon, polygon_axes
 
     rng = np.random.default_rng(8)
     box = np.array([[-0.05, -0.04], [0.11, -0.04], [0.11, 0.05], [-0.05, 0.05]])
@@ -395,7 +396,7 @@ def test_polygon_clearance_test_agrees_with_exact_distance():
         segs = np.stack([p0, p0 + rng.uniform(-0.15, 0.15, (30, 2))], axis=1)
         segs[:3, 1] = segs[:3, 0]
         for shapes, need in ((soles, 0.02), (segs, 0.064)):
-            got = _clear_of_polygon(shapes, _polygon_axes(obs), need)
+            got = clear_of_polygon(shapes, polygon_axes(obs), need)
             for shape, g in zip(shapes, got):
                 d = _dist(list(shape), od)
                 if abs(d - need) > 1e-9:
