@@ -16,3 +16,15 @@ nao_hal:
                       0.0, 0.0,
                       0.0, 0.0, 0.0, 0.0,
                       0.0, 0.0, 0.0, 0.0]
+# descriptors: not a node. The description and range (inclusive) or choices of every parameter
+# above (wpg_ros.runtime.parameters): a bad value is refused at start-up with a message naming it.
+descriptors:
+  ros__parameters:
+    period: {description: "T (s): one tick; simulated time advances by T per tick", range: [1.0e-4, 1.0]}
+    watchdog_periods: {description: "no command for this many periods: hold the last safe posture, WARN", range: [1, 100000]}
+    backend: {description: "what executes the commands", choices: [kinematic, mujoco]}
+    mode: {description: "lockstep: tick k+1 waits for the command of tick k; realtime: a wall-clock timer", choices: [lockstep, realtime]}
+    publish_clock: {description: "publish /clock (simulated time k T, starting at 0)"}
+    model_params: {description: "NAO model YAML (limits); '' = params/nao.yaml"}
+    sched_priority: {description: "0: normal scheduler; 1..99: SCHED_FIFO at this priority", range: [0, 99]}
+    initial_posture: {description: "the 22 joint angles (rad, interface order) the robot starts at; clamped to the limits"}

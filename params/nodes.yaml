@@ -86,3 +86,33 @@ head_tracker:
     angular_speed: 1.0       # rad/s: how fast the aim point turns to a new landmark, seen from the head
     head_height: 0.42        # m: approximate height of the head frame above the floor
     range_margin: 0.05       # rad kept inside the HeadYaw/HeadPitch limits
+# descriptors: not a node. The description and range (inclusive) or choices of every parameter
+# above; each node declares its parameters with these (wpg_ros.runtime.parameters), so a bad
+# value is refused at start-up with a message naming it.
+descriptors:
+  ros__parameters:
+    pattern_params: {description: "pattern parameter YAML (T, z_c, N_L, timing, IK); '' = params/pattern.yaml"}
+    model_params: {description: "NAO model YAML; '' = params/nao.yaml"}
+    sched_priority: {description: "0: normal scheduler; 1..99: SCHED_FIFO at this priority", range: [0, 99]}
+    margin_samples: {description: "a plan starts this many samples after the stage-1 frontier", range: [0, 100000]}
+    planning_lead_samples: {description: "a goal's search cuts the plan this many samples later", range: [0, 100000]}
+    cmd_vel_steps: {description: "/cmd_vel: steps of the twist per plan, then the closing steps", range: [1, 1000]}
+    max_forward: {description: "longest forward step (m), planner and /cmd_vel", range: [0.0, 0.2]}
+    max_backward: {description: "longest backward step (m)", range: [0.0, 0.2]}
+    max_lateral: {description: "widest side step beyond the stance width (m)", range: [0.0, 0.2]}
+    max_turn: {description: "largest turn per step (rad)", range: [0.0, 1.0]}
+    separation: {description: "stance width between the sole frames (m)", range: [0.05, 0.3]}
+    wait_for_graph: {description: "start the pipeline only when every node of the suite is matched"}
+    settle_time: {description: "wall time (s) after the graph is complete, before the first sample", range: [0.0, 60.0]}
+    start_delay_ticks: {description: "sample 0 is this many ticks after the graph is complete", range: [0, 100000]}
+    command_lead: {description: "at tick k stage 2 makes the commands up to sample k + this (<= extra_lead - 1)", range: [0, 100]}
+    extra_lead: {description: "stage 1 runs N_L + 1 + this samples ahead of stage 2", range: [1, 100]}
+    stage: {description: "1: /wpg/stage1/tasks -> /wpg/stage1/*; 2: /wpg/stage2/tasks -> /joint_commands", range: [1, 2]}
+    solver: {description: "PIK solver; '' = pattern.yaml ik.solver", choices: ["", qp, nullspace]}
+    ik_try_max: {description: "PIK iteration bound; -1 = pattern.yaml ik.try_max", range: [-1, 100000]}
+    accept_position: {description: "a non-converged IK result is used if its position errors are below this (m)", range: [0.0, 1.0]}
+    accept_orientation: {description: "... and its orientation errors below this (rad)", range: [0.0, 3.15]}
+    accept_gaze: {description: "... and its gaze error below this (rad)", range: [0.0, 3.15]}
+    angular_speed: {description: "how fast the aim turns to a new landmark, seen from the head (rad/s)", range: [1.0e-6, 100.0]}
+    head_height: {description: "approximate height of the head frame above the floor (m)", range: [0.0, 2.0]}
+    range_margin: {description: "margin kept inside the HeadYaw/HeadPitch limits (rad)", range: [0.0, 1.0]}

@@ -23,7 +23,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, joint_state
+from wpg_core.joints import JOINT_NAMES
+from wpg_msgs_py.convert import joint_positions, joint_state
 from wpg_msgs_py.topics import DIAGNOSTICS, JOINT_COMMANDS, JOINT_STATES, Topic
 from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.processes import ProcessGroup

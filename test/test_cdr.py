@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import JOINT_NAMES
+from wpg_core.joints import JOINT_NAMES
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 stamps = st.integers(min_value=-2**31 * 10**9, max_value=(2**31 - 1) * 10**9 + 999_999_999)

@@ -123,10 +123,10 @@ def test_planner_state_cut_goes_stale_once_its_boundary_passes():
     from wpg_core.footsteps import Footstep
     from wpg_core.model import NaoModel
     from wpg_core.planner import PlannerLimits
-    from wpg_ros.nodes.footstep_planner import PlannerState
-    from wpg_msgs_py.pipeline import load_pattern
+    from wpg_core.replanning import PlannerState
+    from wpg_core.config import load_pattern_params
 
-    pattern = load_pattern(None)
+    pattern = load_pattern_params(None)
     state = PlannerState(pattern, NaoModel(), PlannerLimits(), margin=20)
     steps = [Footstep("left" if i % 2 == 0 else "right", 0.05 * (i + 1),
                       0.1 if i % 2 == 0 else 0.0, 0.0) for i in range(6)]
@@ -151,7 +151,7 @@ def test_a_slow_goal_search_that_misses_its_boundary_is_planned_again_later(monk
     boundary, and the plan published keeps the steps walked meanwhile."""
     import threading
 
-    import wpg_core.planner as planner_mod
+    import wpg_ros.nodes.footstep_planner as planner_mod   # the name the node calls
 
     real = planner_mod.plan_to_goal
     calls = []

@@ -12,13 +12,10 @@ from sensor_msgs.msg import JointState
 
 from wpg_core.model import JOINT_NAMES as MODEL_JOINT_NAMES
 from wpg_msgs_py import qos, schemas, topics
-from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state, joint_state_cdr,
-                                 point_from_msg, point_stamped, pose_array_from_soles, pose_stamped_from_se3,
-                                 pose_stamped_from_xytheta, se3_from_pose, soles_from_pose_array,
-                                 time_from_ns, time_from_sec, time_to_ns, to_time,
-                                 xytheta_from_pose)
+from wpg_core.joints import JOINT_NAMES
+from wpg_msgs_py.convert import (joint_positions, joint_state, joint_state_cdr, point_from_msg, point_stamped, pose_array_from_soles, pose_stamped_from_se3, pose_stamped_from_xytheta, se3_from_pose, soles_from_pose_array, time_from_ns, time_from_sec, time_to_ns, to_time, xytheta_from_pose)
 
-CONTRACT_TOPICS = {  # ../shared/CONTRACT.md, "Topics"
+CONTRACT_TOPICS = {  # docs/interfaces.md, "Topics" (the public contract)
     "/goal_pose": "geometry_msgs/msg/PoseStamped", "/cmd_vel": "geometry_msgs/msg/Twist",
     "/wpg/footstep_goals": "geometry_msgs/msg/PoseArray",
     "/landmark": "geometry_msgs/msg/PointStamped", "/wpg/footsteps": "geometry_msgs/msg/PoseArray",

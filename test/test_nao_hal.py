@@ -7,10 +7,11 @@ from sensor_msgs.msg import JointState
 
 from ros_helpers import ros_graph, start_hal
 from wpg_core.model import NaoModel
-from wpg_msgs_py.convert import JOINT_NAMES, joint_state, time_to_ns
+from wpg_core.joints import JOINT_NAMES
+from wpg_msgs_py.convert import joint_state, time_to_ns
 from wpg_msgs_py.topics import CLOCK_TOPIC
 from wpg_ros.hal.backends import BackendError, KinematicBackend, make_backend
-from wpg_ros.hal.nao_hal import SafetyFilter
+from wpg_ros.hal.safety import SafetyFilter
 
 MODEL = NaoModel()
 T = 0.01

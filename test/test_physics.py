@@ -151,7 +151,7 @@ def test_nao_hal_publishes_physics_sensors():
     from ros_helpers import ros_graph, start_hal
 
     from wpg_msgs_py.topics import BASE_POSE_MEASURED
-    from wpg_ros.hal.sensors import FOOT_WRENCH, FSR, IMU
+    from wpg_msgs_py.topics import FOOT_WRENCH, FSR, IMU
 
     with ros_graph() as (env, procs, probe):
         subs = {t.name: probe.subscribe(t) for t in (FSR, IMU, BASE_POSE_MEASURED,

@@ -15,7 +15,7 @@ from rclpy.parameter import Parameter
 from wpg_msgs_py.convert import joint_state_cdr
 from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.launch import SUITE, realtime_overrides
-from wpg_ros.nodes.preview_controller import PREROLL_SETTLE_TICKS, stage1_frontier
+from wpg_core.online import PREROLL_SETTLE_TICKS, stage1_frontier
 
 SRC = os.path.join(os.path.dirname(__file__), "..", "src")
 

@@ -10,11 +10,14 @@ import rclpy
 from rclpy.context import Context
 
 from ros_helpers import HELPER_SCRIPT, HalDriver, Probe, ros_graph
-from wpg_msgs_py.convert import JOINT_NAMES, joint_positions, time_to_ns
+from wpg_core.joints import JOINT_NAMES
+from wpg_msgs_py.convert import joint_positions, time_to_ns
 from wpg_msgs_py.topics import DIAGNOSTICS, JOINT_STATES
 from wpg_ros.runtime import env as wenv
 from wpg_ros.recording.mcap_io import channel_info, read_messages
-from wpg_ros.runtime.node_base import PARAMS_DIR, WpgNode, load_params_section
+from wpg_core.paths import PARAMS_DIR
+from wpg_ros.runtime.node_base import WpgNode
+from wpg_ros.runtime.parameters import load_params_section
 from wpg_ros.runtime.processes import ProcessError, ProcessGroup
 
 
@@ -198,7 +201,7 @@ def test_diagnostics_publish_level_changes_at_once_and_throttle_chatty_messages(
         try:
             node = rclpy.create_node("diag_throttle", context=ctx)
             now = [0.0]
-            from wpg_ros.runtime.node_base import Diagnostics
+            from wpg_ros.runtime.diagnostics import Diagnostics
 
             d = Diagnostics(node, period=1000.0, min_interval=0.5, clock=lambda: now[0])
             sent = []

@@ -33,7 +33,7 @@ def params():
 
 
 def _mid(a: Footstep, b: Footstep):
-    """Mid-stance frame of two soles (CONTRACT.md), by hand."""
+    """Mid-stance frame of two soles (docs/interfaces.md), by hand."""
     yaw = b.theta + 0.5 * math.remainder(a.theta - b.theta, 2 * math.pi)
     return np.array([(a.x + b.x) / 2, (a.y + b.y) / 2]), yaw
 

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from wpg_core.ik import initial_configuration
-from wpg_ros.nodes.zmp_estimator import MeasuredZmp
+from wpg_core.zmp_streams import MeasuredZmp
 
 FEET = {"right": pin.SE3(np.eye(3), np.zeros(3)), "left": pin.SE3(np.eye(3), np.array([0, 0.1, 0]))}
 

@@ -3,7 +3,7 @@
 A table row n is (s_x, s_y, s_θ) of Fig. 4.1: the pose of footstep n expressed in the frame of
 footstep n − 1 (sθ in degrees in the file, radians here). Footstep 1 is expressed in the frame of
 the sole that does *not* move first, and s_y > 0 on step 1 means the left foot moves first
-(../shared/CONTRACT.md). With ᵂT_n the SE(2) pose of footstep n in ``world``,
+(docs/interfaces.md). With ᵂT_n the SE(2) pose of footstep n in ``world``,
 
     ᵂT_n = ᵂT_{n−1} · T(s_x, s_y, s_θ),   i.e.
     (x_n, y_n) = (x_{n−1}, y_{n−1}) + R(θ_{n−1}) (s_x, s_y),   θ_n = θ_{n−1} + s_θ,

@@ -1,4 +1,4 @@
-"""Figures of merit of a walk: the keys of ``summary.json`` (../shared/CONTRACT.md).
+"""Figures of merit of a walk: the keys of ``summary.json`` (docs/interfaces.md).
 
 - ZMP error of stage N: |ZMP_realN − ZMP_pc| over the run (rms, max).
 - Support margin: signed distance (positive inside) from the final multibody ZMP to the edge of

@@ -266,3 +266,19 @@ def rest_controller(gains, zmp) -> PreviewController:
     state = np.zeros((3, 2))
     state[0] = zmp
     return PreviewController(gains, state, rest_error_sum(gains, state[0]))
+
+
+#: the last ticks of a start delay run at the normal frontier: the stage-1 chain then has its
+#: usual slack when the first commands are made
+PREROLL_SETTLE_TICKS = 10
+
+
+def stage1_frontier(k: int, lead: int, start_delay: int) -> int:
+    """Last stage-1 sample due at tick k (sample k of stage 2): k + lead, and during a start
+    delay (k < 0, k >= -start_delay) the pre-roll of samples 0 ... lead spread evenly over its
+    first ticks (all but PREROLL_SETTLE_TICKS). Never beyond k + lead: the footstep planner
+    takes tick + lead as the frontier."""
+    if k >= 0 or start_delay <= 0:
+        return k + lead
+    spread = start_delay - min(start_delay - 1, PREROLL_SETTLE_TICKS)
+    return min(k + lead, (lead + 1) * (start_delay + k + 1) // spread - 1)

@@ -40,7 +40,7 @@ import numpy as np
 import pinocchio as pin
 
 from .config import PatternParams
-from .footsteps import FootstepPlan, FootstepTable, plan_from_table, validate_plan
+from .footsteps import FootstepPlan, FootstepTable, initial_stance, plan_from_table, validate_plan
 from .gaze import gaze_angles
 from .ik import IKTargets, PrioritizedIK, initial_configuration
 from .model import NaoModel
@@ -182,6 +182,15 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
                                "samples")
         q = stream.q
     return q
+
+
+def standing_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams
+                           ) -> np.ndarray:
+    """:func:`start_configuration` on the interface's initial stance, gaze at the default
+    landmark (``params.landmark``): where the node suite's robot and both PIK stages start."""
+    stance = initial_stance()
+    feet = {s: np.array([stance[s].x, stance[s].y, 0.0, stance[s].theta]) for s in SIDES}
+    return start_configuration(nao, ik, params, feet, np.asarray(params.landmark, dtype=float))
 
 
 class PatternGenerator:

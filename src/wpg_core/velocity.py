@@ -1,7 +1,7 @@
 """Velocity walking: a twist (forward, side, turn rate) -> the next footsteps, within step limits.
 
 The interface NAO users know from naoqi's ``moveToward`` and ROS walkers' ``/cmd_vel``. The
-mid-stance frame M (CONTRACT.md) is to move by the twist over one step period T_step = T_ss + T_ds:
+mid-stance frame M (docs/interfaces.md) is to move by the twist over one step period T_step = T_ss + T_ds:
 
     d = (v_x T_step, v_y T_step, ω T_step), each clipped to the per-step limits
         (max_forward / max_backward, max_lateral, max_turn of :class:`~wpg_core.planner.PlannerLimits`).

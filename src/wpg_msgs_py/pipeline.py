@@ -1,4 +1,4 @@
-"""What the suite's nodes share: parameters, sample stamps, and the internal messages.
+"""The pipeline's own messages: sample stamps, task stacks, configurations and footstep plans.
 
 Sample times: sample j of the walk is at t = j T (simulated time of nao_hal's /clock, integer
 nanoseconds ``j * T_ns``); every node converts stamps to integer sample indices with
@@ -19,17 +19,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from geometry_msgs.msg import Pose, PoseStamped, Quaternion, Transform, Vector3
+from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Quaternion, Transform, Vector3
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import (JOINT_NAMES, RAW, joint_positions, time_from_ns, time_to_ns,
-                                 yaw_quaternion)
+from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, other
+from wpg_core.joints import JOINT_NAMES
+from wpg_msgs_py.convert import (RAW, joint_positions, pose_array_from_soles, soles_from_pose_array,
+                                 time_from_ns, time_to_ns, yaw_quaternion)
 from wpg_msgs_py.topics import FRAME_WORLD
 
-from wpg_core.paths import PARAMS_DIR
-
-NODES_PARAMS = PARAMS_DIR / "nodes.yaml"
 SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
 FRAME_SIDE = {v: k for k, v in SOLE_FRAME.items()}
 
@@ -38,14 +37,8 @@ class PipelineError(ValueError):
     """A malformed internal message (one line)."""
 
 
-def load_pattern(path: str | None):
-    """PatternParams from ``path`` ('' or None: params/pattern.yaml)."""
-    from wpg_core.config import load_pattern_params
-
-    return load_pattern_params(path or None)
-
-
 def period_ns(params) -> int:
+    """The sample period T of ``params`` (PatternParams) in integer ns."""
     return int(round(params.sample_time * 1e9))
 
 
@@ -59,6 +52,7 @@ def sample_index(stamp, t_ns: int) -> int:
 
 
 def stamp_of(j: int, t_ns: int):
+    """The header stamp of sample j."""
     return time_from_ns(int(j) * t_ns)
 
 
@@ -164,38 +158,30 @@ def configuration(joints_msg, base_msg) -> np.ndarray:
     return np.concatenate([base_from_msg(base_msg), joint_positions(joints_msg, JOINT_NAMES)])
 
 
-def deep_publisher(node, topic):
-    """A publisher of ``topic`` with its QoS but a deep history (wpg_msgs_py.qos.deep): per-sample
-    streams must reach the recorder and the estimator even when one lags for a moment."""
-    from wpg_msgs_py.qos import deep
+# --------------------------------------------------------------------------- footstep plans
 
-    return node.create_publisher(topic.type, topic.name, deep(topic.qos))
+def footsteps_msg(plan: FootstepPlan, start: int, t_ns: int) -> PoseArray:
+    """/wpg/footsteps of ``plan`` starting at sample ``start``: [stance sole that does not move
+    first, stance sole that moves first, step 1, step 2, ...]."""
+    first = plan.first_support
+    rows = [plan.initial[first], plan.initial[other(first)], *plan.steps]
+    return pose_array_from_soles([(f.x, f.y, f.theta) for f in rows], stamp_of(start, t_ns))
 
 
-class TickTimer:
-    """Wall time of a node's work per sample: p50/p99 (ms) over the last ``window`` samples,
-    reported in the node's /diagnostics values (``tick_ms_p50``, ``tick_ms_p99``, bench/ros.py)."""
-
-    def __init__(self, window: int = 500):
-        import collections
-        import time
-
-        self._clock = time.perf_counter
-        self.samples: collections.deque[float] = collections.deque(maxlen=window)
-        self._t0 = 0.0
-
-    def __enter__(self):
-        self._t0 = self._clock()
-        return self
-
-    def __exit__(self, *exc):
-        self.samples.append(1e3 * (self._clock() - self._t0))
-        return False
-
-    def values(self) -> dict[str, str]:
-        if not self.samples:
-            return {}
-        a = np.asarray(self.samples)
-        return {"tick_ms_p50": f"{np.percentile(a, 50):.3f}",
-                "tick_ms_p99": f"{np.percentile(a, 99):.3f}",
-                "tick_ms_max": f"{a.max():.3f}"}
+def plan_from_footsteps(msg: PoseArray) -> FootstepPlan:
+    """FootstepPlan of a /wpg/footsteps PoseArray [support sole, moving sole, step 1, ...]."""
+    soles = soles_from_pose_array(msg)
+    if len(soles) < 3:
+        raise FootstepError(f"/wpg/footsteps needs the two stance soles and at least one step, "
+                            f"got {len(soles)} poses")
+    a, b = soles[0], soles[1]
+    c, s = np.cos(a[2]), np.sin(a[2])
+    y_b = -s * (b[0] - a[0]) + c * (b[1] - a[1])      # b in a's frame: left of it -> b is left
+    moving = "left" if y_b > 0 else "right"
+    initial = {other(moving): Footstep(other(moving), *map(float, a)),
+               moving: Footstep(moving, *map(float, b))}
+    steps, side = [], moving
+    for row in soles[2:]:
+        steps.append(Footstep(side, *map(float, row)))
+        side = other(side)
+    return FootstepPlan(initial=initial, steps=steps)

@@ -1,4 +1,4 @@
-"""Every wpg topic (../shared/CONTRACT.md) with its message type and QoS, in one table.
+"""Every wpg topic (docs/interfaces.md) with its message type and QoS, in one table.
 
     from wpg_msgs_py.topics import ZMP_REFERENCE
     pub = node.create_publisher(ZMP_REFERENCE.type, ZMP_REFERENCE.name, ZMP_REFERENCE.qos)
@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist
+from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, WrenchStamped
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -81,7 +81,7 @@ TOPICS: tuple[Topic, ...] = (
     BASE_POSE, BASE_POSE_MEASURED, JOINT_COMMANDS, JOINT_STATES, DIAGNOSTICS, CLOCK_TOPIC,
 )
 
-# Internal topics of the node suite (not in the contract's table; see wpg_ros/README).
+# Internal topics of the node suite (not in the contract's table; docs/interfaces.md).
 STAGE1_TASKS = Topic("/wpg/stage1/tasks", MultiDOFJointTrajectory, PIPELINE,
                      "stage-1 task stack of one sample: com, support sole, floating sole")
 STAGE2_TASKS = Topic("/wpg/stage2/tasks", MultiDOFJointTrajectory, PIPELINE,
@@ -101,7 +101,16 @@ OBSTACLES = Topic("/wpg/obstacles", MarkerArray, LATCHED,
                   "obstacles on the floor: CYLINDER markers (circles), LINE_STRIP (convex polygons)")
 INTERNAL_TOPICS: tuple[Topic, ...] = (STAGE1_TASKS, STAGE2_TASKS, STAGE1_JOINTS, STAGE1_BASE,
                                       GAZE_TARGET, ZMP_REAL_STAGE1, ZMP_MEASURED, OBSTACLES)
-BY_NAME: dict[str, Topic] = {t.name: t for t in (*TOPICS, *INTERNAL_TOPICS)}
+
+# What nao_hal measures beyond the joints, when its backend has the sensors (MuJoCo, a robot).
+FSR = Topic("/wpg/fsr", JointState, STREAM, "the 8 raw FSR forces (N) in effort, LoLA order")
+FOOT_WRENCH = {side: Topic(f"/wpg/foot_wrench/{side}", WrenchStamped, STREAM,
+                           f"{side} foot load from its FSRs, {side[0]}_sole frame")
+               for side in ("left", "right")}
+IMU = Topic("/imu", Imu, STREAM, "torso IMU")
+SENSOR_TOPICS: tuple[Topic, ...] = (FSR, *FOOT_WRENCH.values(), IMU)
+
+BY_NAME: dict[str, Topic] = {t.name: t for t in (*TOPICS, *INTERNAL_TOPICS, *SENSOR_TOPICS)}
 
 
 def topic(name: str) -> Topic:

@@ -33,84 +33,43 @@ Run: ``python -m wpg_ros.hal.nao_hal --ros-args --params-file params/nao_hal.yam
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
 
+from wpg_core.joints import JOINT_NAMES
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import (JOINT_NAMES, joint_positions, joint_state_cdr,
-                                 pose_stamped_from_se3, time_from_ns)
-from wpg_msgs_py.topics import BASE_POSE_MEASURED, CLOCK_TOPIC, FRAME_WORLD, JOINT_COMMANDS, JOINT_STATES
-
+from wpg_msgs_py.convert import joint_positions, joint_state_cdr, pose_stamped_from_se3, time_from_ns
+from wpg_msgs_py.topics import (BASE_POSE_MEASURED, CLOCK_TOPIC, FRAME_WORLD, JOINT_COMMANDS,
+                                JOINT_STATES)
 from wpg_ros.hal.backends import make_backend
+from wpg_ros.hal.safety import FilterResult, SafetyFilter
 from wpg_ros.hal.sensors import SensorPublisher
-from wpg_ros.runtime.node_base import PARAMS_DIR, WpgNode, run_node
-
-DEFAULT_PARAMS = PARAMS_DIR / "nao_hal.yaml"
-MODES = ("lockstep", "realtime")
-
-
-@dataclass
-class FilterResult:
-    """What the safety filter did in one tick."""
-
-    sent: np.ndarray
-    clamped: list[str] = field(default_factory=list)
-    rate_limited: list[str] = field(default_factory=list)
-
-
-class SafetyFilter:
-    """Position clamp + velocity rate limit on the commands sent to the backend (numpy only)."""
-
-    def __init__(self, lower, upper, velocity_limit, q0, names=JOINT_NAMES):
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
-        self.vmax = np.asarray(velocity_limit, dtype=float)
-        self.names = tuple(names)
-        self.last_sent = np.clip(np.asarray(q0, dtype=float), self.lower, self.upper)
-
-    def step(self, target: np.ndarray | None, dt: float) -> FilterResult:
-        """Next command for the backend; ``target=None`` holds the last safe command."""
-        if target is None:
-            return FilterResult(self.last_sent.copy())
-        clamped = np.clip(target, self.lower, self.upper)
-        clamped_names = [self.names[i] for i in np.flatnonzero(clamped != target)]
-        step = self.vmax * dt
-        delta = clamped - self.last_sent
-        limited = np.clip(delta, -step, step)
-        limited_names = [self.names[i] for i in np.flatnonzero(np.abs(delta) > step * (1 + 1e-9))]
-        self.last_sent = self.last_sent + limited
-        return FilterResult(self.last_sent.copy(), clamped_names, limited_names)
+from wpg_ros.runtime.node_base import WpgNode
+from wpg_ros.runtime.parameters import HAL_PARAMS, ParameterError
 
 
 class NaoHal(WpgNode):
     """The HAL node (see the module docstring)."""
 
-    def __init__(self, params_file=DEFAULT_PARAMS, **kwargs):
-        super().__init__("nao_hal", params_file=params_file, section="nao_hal",
-                         hardware_id="nao", **kwargs)
+    NAME = "nao_hal"
+    PARAMS = HAL_PARAMS
+
+    def __init__(self, params_file=None, **kwargs):
+        super().__init__(params_file=params_file, hardware_id="nao", **kwargs)
         p = self.params
-        self.period = float(p["period"])
-        if not self.period > 0.0:
-            raise ValueError(f"period must be > 0 s, got {self.period}")
+        self.period = p["period"]
         self.period_ns = round(self.period * 1e9)
-        self.watchdog_periods = int(p["watchdog_periods"])
-        if self.watchdog_periods < 1:
-            raise ValueError(f"watchdog_periods must be >= 1, got {self.watchdog_periods}")
-        self.mode = str(p["mode"])
-        if self.mode not in MODES:
-            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
-        self.publish_clock = bool(p["publish_clock"])
-
-        from wpg_core.model import NaoModel  # pinocchio import: only when the node starts
-
-        model = NaoModel(p["model_params"] or None)
+        self.watchdog_periods = p["watchdog_periods"]
+        self.mode = p["mode"]
+        self.publish_clock = p["publish_clock"]
+        model = self.nao
         if tuple(model.joint_names) != JOINT_NAMES:
-            raise ValueError("NaoModel joint order differs from the contract's")
+            raise ParameterError(f"model_params {p['model_params']!r}: its joint order differs "
+                                 "from the interface's")
         q0 = np.asarray(p["initial_posture"], dtype=float)
         if q0.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q0)):
-            raise ValueError(f"initial_posture must be {len(JOINT_NAMES)} finite angles (rad)")
+            raise ParameterError(f"initial_posture must be {len(JOINT_NAMES)} finite angles (rad)")
         self.filter = SafetyFilter(model.lower, model.upper, model.velocity_limit, q0)
         self.backend = make_backend(str(p["backend"]))
         self.measured = self.backend.reset(self.filter.last_sent)
@@ -231,6 +190,10 @@ class NaoHal(WpgNode):
                       last_missed_tick=self.last_missed_tick)
         if self._error is not None:
             self.diagnostics.update("ERROR", self._error, **values)
+        elif watchdog and self.counters["commands"] == 0:
+            # nothing is due before the first command: holding the start posture is no fault
+            self.diagnostics.update("OK", "holding the initial posture, waiting for "
+                                    "/joint_commands", **values)
         elif watchdog:
             self.diagnostics.update(
                 "WARN", f"watchdog: no /joint_commands for {self.watchdog_periods} periods, "
@@ -248,8 +211,7 @@ class NaoHal(WpgNode):
         self.backend.close()
 
 
-def main(args: list[str] | None = None) -> int:
-    return run_node(NaoHal, args)
+main = NaoHal.main
 
 
 if __name__ == "__main__":

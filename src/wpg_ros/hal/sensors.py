@@ -19,16 +19,10 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import Imu, JointState
 
 from wpg_msgs_py.convert import to_time
-from wpg_msgs_py.qos import STREAM
-from wpg_msgs_py.topics import Topic
+from wpg_msgs_py.topics import FOOT_WRENCH, FSR, IMU, Topic
 
 from wpg_ros.hal.backends import FSR_NAMES, BackendSensors
 
-FOOT_WRENCH = {side: Topic(f"/wpg/foot_wrench/{side}", WrenchStamped, STREAM,
-                           f"{side} foot load from its FSRs, {side[0]}_sole frame")
-               for side in ("left", "right")}
-FSR = Topic("/wpg/fsr", JointState, STREAM, "the 8 raw FSR forces (N) in effort, LoLA order")
-IMU = Topic("/imu", Imu, STREAM, "torso IMU")
 SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
 
 

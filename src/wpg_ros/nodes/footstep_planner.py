@@ -31,110 +31,22 @@ reason, nothing published, the robot keeps doing what it did.
 
 from __future__ import annotations
 
-import struct
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from wpg_msgs_py.convert import (obstacles_from_markers, point_from_msg, pose_array_from_soles,
-                                 soles_from_pose_array, twist_from_msg, xytheta_from_pose)
+from wpg_core.footsteps import Footstep, FootstepError, other
+from wpg_core.planner import PlannerError, PlannerLimits, obstacles_from_dict, plan_to_goal
+from wpg_core.replanning import Cut, PlannerState
+from wpg_core.velocity import Twist, twist_steps
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import (obstacles_from_markers, point_from_msg, soles_from_pose_array,
+                                 twist_from_msg, xytheta_from_pose)
+from wpg_msgs_py.pipeline import footsteps_msg, sample_index
 from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
                                 JOINT_STATES, LANDMARK, OBSTACLES)
-
-from wpg_ros.runtime.node_base import WpgNode, run_node
-from wpg_msgs_py.pipeline import NODES_PARAMS, load_pattern, period_ns, stamp_of
-
-
-class PlannerState:
-    """The plan being executed and the replanning rules (no ROS)."""
-
-    def __init__(self, pattern, nao, limits, margin: int):
-        from wpg_core.footsteps import initial_stance
-
-        self.pattern, self.nao, self.limits, self.margin = pattern, nao, limits, int(margin)
-        self.stance = initial_stance()
-        self.plan = None
-        self.start: int | None = None     # absolute sample of the plan's start
-        self.end: int | None = None       # first sample after it
-        self.boundaries: list[int] = []   # sample at the end of each step's single support
-        self.plan_id = 0                  # bumped by every commit
-
-    def _idle(self, frontier: int) -> bool:
-        if self.plan is not None and self.end is not None and self.end <= frontier:
-            soles = self.plan.soles()
-            self.stance = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
-            self.plan = self.start = self.end = None
-            self.boundaries = []
-        return self.plan is None
-
-    def prepare(self, frontier: int, lead: int = 0):
-        """Where a new plan would start: a :class:`Cut` (``lead`` extra samples of margin, e.g.
-        for a slow search), or None if it must wait (the walk's last single support began)."""
-        from wpg_core.footsteps import other
-
-        if self._idle(frontier):
-            return Cut(dict(self.stance), None, [], frontier + self.margin + lead, None,
-                       self.plan_id)
-        for n, boundary in enumerate(self.boundaries, start=1):   # keep steps 1..n: p_0 .. p_n
-            if boundary >= frontier + self.margin + lead:
-                soles = self.plan.soles()[:n + 1]
-                stance = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
-                return Cut(stance, other(soles[-1].side), self.plan.steps[:n], self.start,
-                           boundary, self.plan_id)
-        return None
-
-    def still_valid(self, cut: "Cut", frontier: int) -> bool:
-        """The plan has not changed since ``cut`` and its boundary is still ahead."""
-        if cut.plan_id != self.plan_id:
-            return False
-        if cut.boundary is None:
-            return self._idle(frontier) and cut.start >= frontier + self.margin
-        return cut.boundary >= frontier + self.margin
-
-    def commit(self, cut: "Cut", steps):
-        """The plan of ``cut`` + ``steps`` (validated): ``(plan, start)`` to publish, or
-        ``"at_goal"`` when standing and there is nothing to walk."""
-        from wpg_core.footsteps import FootstepPlan, validate_plan
-        from wpg_core.zmp_reference import build_timeline
-
-        if cut.boundary is None and not steps:
-            return "at_goal"
-        initial = dict(self.stance) if cut.boundary is None else dict(self.plan.initial)
-        plan = FootstepPlan(initial=initial, steps=list(cut.kept) + list(steps))
-        validate_plan(plan, self.nao, self.pattern.com_height)
-        tl = build_timeline(plan, self.pattern.timing, self.pattern.sample_time)
-        self.plan, self.start = plan, cut.start
-        self.end = cut.start + tl.n_samples
-        self.boundaries = [cut.start + int(round(seg.t1 / self.pattern.sample_time))
-                           for seg in tl.segments if seg.kind == "single"]
-        self.plan_id += 1
-        return plan, cut.start
-
-    def boundary_of_step(self, n: int) -> int | None:
-        """Sample at the end of the single support of step n (1-based) of the plan."""
-        return self.boundaries[n - 1] if 1 <= n <= len(self.boundaries) else None
-
-
-@dataclass(frozen=True)
-class Cut:
-    """Where a new plan starts: the stance there, the foot to move first (None: free), the
-    walked steps kept, the plan's start sample, the boundary sample (None: from standing)."""
-
-    stance: dict
-    first: str | None
-    kept: list
-    start: int
-    boundary: int | None
-    plan_id: int
-
-
-def footsteps_msg(plan, start: int, t_ns: int):
-    first = plan.first_support
-    from wpg_core.footsteps import other
-
-    rows = [plan.initial[first], plan.initial[other(first)], *plan.steps]
-    return pose_array_from_soles([(f.x, f.y, f.theta) for f in rows], stamp_of(start, t_ns))
+from wpg_ros.runtime.node_base import WpgNode
 
 
 @dataclass
@@ -148,23 +60,15 @@ class Request:
 
 
 class FootstepPlannerNode(WpgNode):
-    def __init__(self, params_file=NODES_PARAMS, **kwargs):
-        super().__init__("footstep_planner", params_file=params_file,
-                         section="footstep_planner", **kwargs)
-        from wpg_core.model import NaoModel
-        from wpg_core.planner import PlannerLimits
+    NAME = "footstep_planner"
 
+    def __init__(self, params_file=None, **kwargs):
+        super().__init__(params_file=params_file, **kwargs)
         p = self.params
-        self.pattern = load_pattern(p["pattern_params"])
-        self.t_ns = period_ns(self.pattern)
-        self.nao = NaoModel(p["model_params"] or None)
         self.limits = PlannerLimits.from_dict(p)
         self.state = PlannerState(self.pattern, self.nao, self.limits, p["margin_samples"])
-        self.planning_lead = int(p["planning_lead_samples"])
-        self.cmd_vel_steps = int(p["cmd_vel_steps"])
-        if self.planning_lead < 0 or self.cmd_vel_steps < 1:
-            raise ValueError("planning_lead_samples must be >= 0 and cmd_vel_steps >= 1, got "
-                             f"{self.planning_lead}, {self.cmd_vel_steps}")
+        self.planning_lead = p["planning_lead_samples"]
+        self.cmd_vel_steps = p["cmd_vel_steps"]
         timing = self.pattern.timing
         self.step_period = timing.t_ss + timing.t_ds
         self.frontier: int | None = None
@@ -197,9 +101,6 @@ class FootstepPlannerNode(WpgNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_goal(self, msg) -> None:
-        from wpg_core.footsteps import FootstepError
-        from wpg_core.planner import plan_to_goal
-
         try:
             goal = xytheta_from_pose(msg)
             if msg.header.frame_id not in ("", "world"):
@@ -219,8 +120,6 @@ class FootstepPlannerNode(WpgNode):
         self._submit(Request(f"goal {np.round(goal, 3).tolist()}", make, slow=True))
 
     def _on_footstep_goals(self, msg) -> None:
-        from wpg_core.footsteps import Footstep, other
-
         try:
             rows = soles_from_pose_array(msg)
             if len(rows) == 0:
@@ -242,9 +141,6 @@ class FootstepPlannerNode(WpgNode):
         self._submit(Request(f"{len(rows)} footsteps", make))
 
     def _on_cmd_vel(self, msg) -> None:
-        from wpg_core.footsteps import FootstepError
-        from wpg_core.velocity import Twist
-
         try:
             twist = Twist(*map(float, twist_from_msg(msg)))
         except (ValueError, FootstepError) as exc:
@@ -265,16 +161,12 @@ class FootstepPlannerNode(WpgNode):
         # replan per step however fast a teleop publishes; the cut is >= margin ahead anyway)
 
     def _velocity_request(self, twist, label: str) -> Request:
-        from wpg_core.velocity import twist_steps
-
         def make(stance, first):
             return twist_steps(stance, twist, self.step_period, self.limits,
                                self.cmd_vel_steps, first=first)
         return Request(label, make, velocity=not twist.is_zero)
 
     def _on_obstacles(self, msg) -> None:
-        from wpg_core.planner import PlannerError, obstacles_from_dict
-
         try:
             self.obstacles = obstacles_from_dict({"obstacles": obstacles_from_markers(msg)},
                                                  OBSTACLES.name)
@@ -297,9 +189,7 @@ class FootstepPlannerNode(WpgNode):
             self.destroy_subscription(self._first_cmd)
 
     def _on_tick(self, data: bytes) -> None:
-        # CDR: 4-byte encapsulation, then header.stamp (int32 sec, uint32 nanosec)
-        sec, nsec = struct.unpack_from("<iI", data, 4)
-        self.tick = (sec * 1_000_000_000 + nsec + self.t_ns // 2) // self.t_ns
+        self.tick = sample_index(cdr.header_of(data)[0], self.t_ns)
         if not self.running:
             return
         # the stage-1 frontier: at tick k preview_controller has computed up to k + lead
@@ -334,8 +224,6 @@ class FootstepPlannerNode(WpgNode):
         self._try(req)
 
     def _try(self, req: Request) -> None:
-        from wpg_core.footsteps import FootstepError
-
         cut = self.state.prepare(self.frontier + 1, self.planning_lead if req.slow else 0)
         if cut is None:
             if self._pending is not req:
@@ -357,8 +245,6 @@ class FootstepPlannerNode(WpgNode):
         self._commit(req, cut, steps)
 
     def _finish_search(self) -> None:
-        from wpg_core.footsteps import FootstepError
-
         req, cut, future = self._inflight
         self._inflight = None
         try:
@@ -381,8 +267,6 @@ class FootstepPlannerNode(WpgNode):
         self._commit(req, cut, steps)
 
     def _commit(self, req: Request, cut: Cut, steps) -> None:
-        from wpg_core.footsteps import FootstepError
-
         try:
             out = self.state.commit(cut, steps)
         except (FootstepError, ValueError) as exc:
@@ -404,9 +288,7 @@ class FootstepPlannerNode(WpgNode):
                                 steps=len(plan.steps))
 
 
-def main(args=None) -> int:
-    return run_node(FootstepPlannerNode, args)
-
+main = FootstepPlannerNode.main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -15,7 +15,8 @@ and the node holds that posture for the rest of the run (the walk stops; restart
 Stage 2 also holds when a stage-1 node reports ERROR. No published joint angle is ever outside
 the model's limits.
 
-Run one stage: ``python -m wpg_ros.nodes.pik_solver --stage 2 [--ros-args ...]`` or ``wpg node pik_stage2``.
+Run one stage: ``python -m wpg_ros.nodes.pik_solver --stage 2 [--ros-args ...]`` or
+``wpg node pik_stage2``.
 """
 
 from __future__ import annotations
@@ -28,60 +29,48 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.utilities import remove_ros_args
 
+from wpg_core.ik import PrioritizedIK
+from wpg_core.ik.acceptance import Accuracy, solution_fault
+from wpg_core.pattern import PikStream, standing_configuration
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import JOINT_NAMES, joint_state_cdr
+from wpg_msgs_py.convert import joint_state_cdr
+from wpg_msgs_py.pipeline import PipelineError, base_pose_cdr, sample_index, tasks_from_msg
 from wpg_msgs_py.topics import (BASE_POSE, DIAGNOSTICS, GAZE_TARGET, JOINT_COMMANDS,
                                 STAGE1_BASE, STAGE1_JOINTS, STAGE1_TASKS, STAGE2_TASKS)
-
 from wpg_ros.runtime.node_base import WpgNode, run_node
-from wpg_msgs_py.pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_pose_cdr, deep_publisher,
-                       load_pattern, period_ns, sample_index, tasks_from_msg)
+from wpg_ros.runtime.parameters import ParameterError
 
 #: stage-2 holds when one of these reports ERROR (their faults make stage-2 input unsafe)
 UPSTREAM = ("pik_stage1", "zmp_estimator", "preview_controller")
 
 
 class PikSolverNode(WpgNode):
-    def __init__(self, stage: int = 1, params_file=NODES_PARAMS, **kwargs):
+    def __init__(self, stage: int = 1, params_file=None, **kwargs):
         if stage not in (1, 2):
             raise ValueError(f"stage must be 1 or 2, got {stage}")
-        name = f"pik_stage{stage}"
-        super().__init__(name, params_file=params_file, section=name, **kwargs)
-        from wpg_core.footsteps import initial_stance
-        from wpg_core.ik import PrioritizedIK
-        from wpg_core.model import NaoModel
-        from wpg_core.pattern import PikStream, start_configuration
-
-        if int(self.params["stage"]) != stage:
-            raise ValueError(f"{name}: parameter stage = {self.params['stage']} != {stage}")
+        super().__init__(f"pik_stage{stage}", params_file=params_file, **kwargs)
+        p = self.params
+        if p["stage"] != stage:
+            raise ParameterError(f"{self.get_name()}: parameter stage = {p['stage']} != {stage}")
         self.stage = stage
-        self.pattern = load_pattern(self.params["pattern_params"])
-        self.t_ns = period_ns(self.pattern)
-        self.nao = NaoModel(self.params["model_params"] or None)
-        self.ik = PrioritizedIK(self.nao, self.pattern.ik, solver=self.params["solver"] or None)
-        st = initial_stance()
-        feet = {s: np.array([st[s].x, st[s].y, 0.0, st[s].theta]) for s in st}
-        q0 = start_configuration(self.nao, self.ik, self.pattern, feet,
-                                 np.asarray(self.pattern.landmark, dtype=float))
-        try_max = int(self.params["ik_try_max"])
-        if try_max >= 0:
-            self.ik.params = dataclasses.replace(self.ik.params, try_max=try_max)
-        self.accept = {k: float(self.params[f"accept_{k}"])
-                       for k in ("position", "orientation", "gaze")}
+        self.ik = PrioritizedIK(self.nao, self.pattern.ik, solver=p["solver"] or None)
+        q0 = standing_configuration(self.nao, self.ik, self.pattern)
+        if p["ik_try_max"] >= 0:
+            self.ik.params = dataclasses.replace(self.ik.params, try_max=p["ik_try_max"])
+        self.accuracy = Accuracy(p["accept_position"], p["accept_orientation"], p["accept_gaze"])
         self.stream = PikStream(self.nao, self.ik, q0)
         self.safe_q = q0.copy()
         self.fault: str | None = None
         self.counts = {"samples": 0, "not_converged": 0, "iterations": 0}
-        self._tasks: dict[int, tuple] = {}
+        self._tasks: dict[int, tuple | None] = {}
         self._gaze: dict[int, np.ndarray] = {}
-        self.timer_tick = TickTimer()
         if stage == 1:
             self.pub_q = self.publisher(STAGE1_JOINTS)
             self.pub_base = self.publisher(STAGE1_BASE)
             self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)
         else:
-            self.pub_q = deep_publisher(self, JOINT_COMMANDS)
-            self.pub_base = deep_publisher(self, BASE_POSE)
+            self.pub_q = self.publisher(JOINT_COMMANDS, deep_history=True)
+            self.pub_base = self.publisher(BASE_POSE, deep_history=True)
             self.subscription(STAGE2_TASKS, self._on_tasks, raw=True)
             self.subscription(DIAGNOSTICS, self._on_diagnostics)
         self.subscription(GAZE_TARGET, self._on_gaze, raw=True)
@@ -119,7 +108,7 @@ class PikSolverNode(WpgNode):
             if j not in self._gaze:
                 break
             task = self._tasks.pop(j)
-            with self.timer_tick:
+            with self.tick_timer:
                 self._solve(j, task, self._gaze[j])
             for old in [g for g in self._gaze if g < j - 2]:
                 del self._gaze[old]
@@ -135,21 +124,11 @@ class PikSolverNode(WpgNode):
             else:
                 self.counts["samples"] += 1
                 self.counts["iterations"] += res.iterations
-                joints = res.q[7:]
-                if not np.all(np.isfinite(res.q)):
-                    self._set_fault(f"sample {j}: IK gave a non-finite configuration")
-                elif not np.all(self.nao.within_limits(joints)):
-                    bad = [JOINT_NAMES[i] for i in np.flatnonzero(~self.nao.within_limits(joints))]
-                    self._set_fault(f"sample {j}: IK solution outside the limits of "
-                                    f"{', '.join(bad)}")
-                elif not res.converged and not self._acceptable(res.errors):
-                    self.counts["not_converged"] += 1
-                    errs = ", ".join(f"{k} {v:.2g}" for k, v in res.errors.items())
-                    self._set_fault(f"sample {j}: IK did not converge in {res.iterations} "
-                                    f"iterations ({errs})")
+                self.counts["not_converged"] += not res.converged
+                fault = solution_fault(self.nao, res, self.accuracy)
+                if fault is not None:
+                    self._set_fault(f"sample {j}: {fault}")
                 else:
-                    if not res.converged:     # within the accuracy targets: use it, count it
-                        self.counts["not_converged"] += 1
                     q = res.q
         if q is None:                      # hold the last safe solution
             q = self.safe_q
@@ -160,18 +139,7 @@ class PikSolverNode(WpgNode):
         self.pub_base.publish(base_pose_cdr(q, j, self.t_ns))
         if j % 100 == 0 and self.fault is None:
             self.diagnostics.update("OK", "solving", sample=j, **self.counts,
-                                    **self.timer_tick.values())
-
-    def _acceptable(self, errors: dict) -> bool:
-        """A non-converged IK result still within the accuracy targets (params accept_*)."""
-        for task, err in errors.items():
-            if task == "posture":
-                continue
-            limit = (self.accept["gaze"] if task == "gaze" else self.accept["orientation"]
-                     if task.endswith("orientation") else self.accept["position"])
-            if not err <= limit:
-                return False
-        return True
+                                    **self.tick_timer.values())
 
     def _set_fault(self, message: str) -> None:
         if self.fault is None:
@@ -186,7 +154,7 @@ def main(args=None) -> int:
     parser.add_argument("--stage", type=int, choices=(1, 2), default=1)
     parser.add_argument("--params", default=None, help="nodes YAML (default params/nodes.yaml)")
     opts = parser.parse_args(remove_ros_args(argv)[1:])
-    return run_node(lambda: PikSolverNode(opts.stage, opts.params or NODES_PARAMS), argv)
+    return run_node(lambda: PikSolverNode(opts.stage, opts.params), argv)
 
 
 if __name__ == "__main__":

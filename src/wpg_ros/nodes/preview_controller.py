@@ -22,18 +22,17 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
+from wpg_core.footsteps import FootstepError, initial_stance
+from wpg_core.online import OnlinePattern, ScheduleError, stage1_frontier
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import point_stamped_cdr, soles_from_pose_array
+from wpg_msgs_py.convert import point_stamped_cdr
+from wpg_msgs_py.pipeline import plan_from_footsteps, sample_index, tasks_cdr
 from wpg_msgs_py.topics import (COM_CORRECTED, COM_REFERENCE, FOOTSTEPS, GAZE_TARGET,
                                 JOINT_COMMANDS, JOINT_STATES, STAGE1_BASE, STAGE1_JOINTS,
                                 STAGE1_TASKS, STAGE2_TASKS, ZMP_PREVIEW, ZMP_REAL_STAGE1,
                                 ZMP_REFERENCE)
-
-from wpg_ros.runtime.node_base import WpgNode, run_node
-from wpg_msgs_py.pipeline import (NODES_PARAMS, TickTimer, deep_publisher, load_pattern, period_ns,
-                       sample_index, tasks_cdr)
+from wpg_ros.runtime.node_base import WpgNode
+from wpg_ros.runtime.parameters import ParameterError
 
 #: (topic, publishers needed, subscribers needed) before the pipeline starts.
 GRAPH = ((STAGE1_TASKS.name, 1, 2), (GAZE_TARGET.name, 1, 2), (STAGE2_TASKS.name, 1, 1),
@@ -41,91 +40,43 @@ GRAPH = ((STAGE1_TASKS.name, 1, 2), (GAZE_TARGET.name, 1, 2), (STAGE2_TASKS.name
          (JOINT_COMMANDS.name, 1, 1))
 
 
-def plan_from_footsteps(msg, stance=None):
-    """FootstepPlan of a /wpg/footsteps PoseArray [support sole, moving sole, step 1, …]."""
-    from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, other
-
-    soles = soles_from_pose_array(msg)
-    if len(soles) < 3:
-        raise FootstepError(f"/wpg/footsteps needs the two stance soles and at least one step, "
-                            f"got {len(soles)} poses")
-    a, b = soles[0], soles[1]
-    c, s = np.cos(a[2]), np.sin(a[2])
-    y_b = -s * (b[0] - a[0]) + c * (b[1] - a[1])      # b in a's frame: left of it -> b is left
-    moving = "left" if y_b > 0 else "right"
-    initial = {other(moving): Footstep(other(moving), *map(float, a)),
-               moving: Footstep(moving, *map(float, b))}
-    steps, side = [], moving
-    for row in soles[2:]:
-        steps.append(Footstep(side, *map(float, row)))
-        side = other(side)
-    return FootstepPlan(initial=initial, steps=steps)
-
-
-#: the last ticks of a start delay run at the normal frontier: the stage-1 chain then has its
-#: usual slack when the first commands are made
-PREROLL_SETTLE_TICKS = 10
-
-
-def stage1_frontier(k: int, lead: int, start_delay: int) -> int:
-    """Last stage-1 sample due at tick k (sample k of stage 2): k + lead, and during a start
-    delay (k < 0, k >= -start_delay) the pre-roll of samples 0 ... lead spread evenly over its
-    first ticks (all but PREROLL_SETTLE_TICKS). Never beyond k + lead: the footstep planner
-    takes tick + lead as the frontier."""
-    if k >= 0 or start_delay <= 0:
-        return k + lead
-    spread = start_delay - min(start_delay - 1, PREROLL_SETTLE_TICKS)
-    return min(k + lead, (lead + 1) * (start_delay + k + 1) // spread - 1)
-
-
 class PreviewControllerNode(WpgNode):
-    def __init__(self, params_file=NODES_PARAMS, **kwargs):
-        super().__init__("preview_controller", params_file=params_file,
-                         section="preview_controller", **kwargs)
-        from wpg_core.footsteps import initial_stance
-        from wpg_core.model import NaoModel
-        from wpg_core.online import OnlinePattern
+    NAME = "preview_controller"
 
-        self.pattern = load_pattern(self.params["pattern_params"])
-        self.t_ns = period_ns(self.pattern)
-        gravity = NaoModel().gravity
-        self.online = OnlinePattern(self.pattern, gravity, initial_stance())
+    def __init__(self, params_file=None, **kwargs):
+        super().__init__(params_file=params_file, **kwargs)
+        p = self.params
+        self.online = OnlinePattern(self.pattern, self.nao.gravity, initial_stance())
         # stage 1 runs `lead` samples ahead of stage 2: OnlinePattern's N_L + 1, plus
         # `extra_lead` so that stage 2 at tick k only needs what stage 1 gave at tick k - 1
-        self.lead = self.online.lead + int(self.params["extra_lead"])
-        self.wait_for_graph = bool(self.params["wait_for_graph"])
-        self.settle = float(self.params["settle_time"])
-        self.command_lead = int(self.params["command_lead"])
-        if not 0 <= self.command_lead <= int(self.params["extra_lead"]) - 1:
-            raise ValueError(f"command_lead must be in 0 ... extra_lead - 1 (stage 2 needs the "
+        self.lead = self.online.lead + p["extra_lead"]
+        self.command_lead, self.start_delay = p["command_lead"], p["start_delay_ticks"]
+        if self.command_lead > p["extra_lead"] - 1:
+            raise ParameterError(f"command_lead must be in 0 ... extra_lead - 1 (stage 2 needs the "
                              f"stage-1 chain one tick ahead), got {self.command_lead}")
-        self.start_delay = int(self.params["start_delay_ticks"])
-        if self.start_delay < 0:
-            raise ValueError(f"start_delay_ticks must be >= 0, got {self.start_delay}")
         self.t0: int | None = None           # tick of sample 0
         self.tick: int | None = None         # latest tick seen
         self._graph_since: float | None = None
-        self._figures: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._figures: dict[int, tuple] = {}  # stage-1 sample -> (ZMP_ref, ZMP_pc)
         self._pending_plan = None
+        self._was_walking: bool | None = None
         self.plans_accepted = 0
-        self.timer_tick = TickTimer()
         self.pub_tasks1 = self.publisher(STAGE1_TASKS)
         self.pub_tasks2 = self.publisher(STAGE2_TASKS)
-        self.pub_ref = deep_publisher(self, ZMP_REFERENCE)
-        self.pub_pc = deep_publisher(self, ZMP_PREVIEW)
-        self.pub_com1 = deep_publisher(self, COM_REFERENCE)
-        self.pub_com2 = deep_publisher(self, COM_CORRECTED)
+        self.pub_ref, self.pub_pc, self.pub_com1, self.pub_com2 = (
+            self.publisher(t, deep_history=True)
+            for t in (ZMP_REFERENCE, ZMP_PREVIEW, COM_REFERENCE, COM_CORRECTED))
         # the per-tick streams as CDR bytes (raw=True, wpg_msgs_py.cdr): the tick needs only
         # the stamp of /joint_states
         self.subscription(JOINT_STATES, self._on_tick, raw=True)
         self.subscription(ZMP_REAL_STAGE1, self._on_zmp_real1, raw=True)
         self.subscription(FOOTSTEPS, self._on_footsteps)
-        self.diagnostics.update("OK", "waiting for the suite" if self.wait_for_graph
+        self.diagnostics.update("OK", "waiting for the suite" if p["wait_for_graph"]
                                 else "waiting for /joint_states")
 
     # ------------------------------------------------------------------ start-up
     def _graph_complete(self) -> bool:
-        if not self.wait_for_graph:
+        if not self.params["wait_for_graph"]:
             return True
         for name, pubs, subs in GRAPH:
             if self.count_publishers(name) < pubs or self.count_subscribers(name) < subs:
@@ -134,10 +85,10 @@ class PreviewControllerNode(WpgNode):
         now = time.monotonic()
         if self._graph_since is None:
             self._graph_since = now
-        return now - self._graph_since >= self.settle
+        return now - self._graph_since >= self.params["settle_time"]
 
     def _on_tick(self, data: bytes) -> None:
-        with self.timer_tick:
+        with self.tick_timer:
             self._tick(cdr.header_of(data)[0])
 
     def _tick(self, stamp_ns: int) -> None:
@@ -181,11 +132,11 @@ class PreviewControllerNode(WpgNode):
             self.pub_com1.publish(point_stamped_cdr(s.com_reference, stamp))
             self.pub_com2.publish(point_stamped_cdr(s.com, stamp))
             walking = self.online.schedule.walking(j)
-            if j % 100 == 0 or walking != getattr(self, "_was_walking", None):
+            if j % 100 == 0 or walking != self._was_walking:
                 self._was_walking = walking
                 self.diagnostics.update("OK", "walking" if walking else "standing",
                                         sample=j, t0=self.t0, plans=self.plans_accepted,
-                                        **self.timer_tick.values())
+                                        **self.tick_timer.values())
 
     def _on_zmp_real1(self, data: bytes) -> None:
         if self.t0 is None:
@@ -207,9 +158,6 @@ class PreviewControllerNode(WpgNode):
         self._apply_plan(msg)
 
     def _apply_plan(self, msg) -> None:
-        from wpg_core.footsteps import FootstepError
-        from wpg_core.online import ScheduleError
-
         try:
             plan = plan_from_footsteps(msg)
             start = sample_index(msg.header.stamp, self.t_ns) - self.t0
@@ -222,9 +170,7 @@ class PreviewControllerNode(WpgNode):
                                 steps=len(plan.steps), plans=self.plans_accepted)
 
 
-def main(args=None) -> int:
-    return run_node(PreviewControllerNode, args)
-
+main = PreviewControllerNode.main
 
 if __name__ == "__main__":
     raise SystemExit(main())

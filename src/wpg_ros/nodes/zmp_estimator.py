@@ -20,117 +20,42 @@ from __future__ import annotations
 
 import numpy as np
 
+from wpg_core.zmp_streams import MeasuredZmp, ZmpStream
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import point_stamped_cdr
+from wpg_msgs_py.convert import joint_positions, point_stamped_cdr
+from wpg_msgs_py.pipeline import PipelineError, base_from_msg, sample_index
 from wpg_msgs_py.qos import deep
-from wpg_msgs_py.topics import (BASE_POSE, BASE_POSE_MEASURED, JOINT_COMMANDS, JOINT_STATES,
-                                STAGE1_BASE, STAGE1_JOINTS, ZMP_MEASURED, ZMP_REAL,
-                                ZMP_REAL_STAGE1)
-
-from wpg_ros.runtime.node_base import WpgNode, run_node
-from wpg_msgs_py.pipeline import (NODES_PARAMS, PipelineError, TickTimer, base_from_msg, deep_publisher,
-                       load_pattern, period_ns, sample_index)
-
-
-class ZmpStream:
-    """Pairs joints and base by sample, emits ZMP(j) once q(j + 1) is known."""
-
-    def __init__(self, nao, sample_time: float, p_z: float):
-        from wpg_core.zmp_estimation import multibody_zmp_central
-
-        self._zmp = multibody_zmp_central
-        self.nao, self.T, self.p_z = nao, sample_time, p_z
-        self.data = nao.model.createData()
-        self._joints: dict[int, np.ndarray] = {}
-        self._base: dict[int, np.ndarray] = {}
-        self.q: dict[int, np.ndarray] = {}
-        self.first: int | None = None
-        self.next = None                  # next sample whose ZMP is due
-
-    def add(self, j: int, joints=None, base=None) -> list[tuple[int, np.ndarray]]:
-        if joints is not None:
-            self._joints[j] = joints
-        if base is not None:
-            self._base[j] = base
-        if j in self._joints and j in self._base:
-            self.q[j] = np.concatenate([self._base.pop(j), self._joints.pop(j)])
-            if self.first is None:
-                self.first = self.next = j
-        out = []
-        while self.next is not None and self.next + 1 in self.q:
-            k = self.next
-            prev = self.q[k - 1] if k - 1 in self.q else self.q[k]
-            out.append((k, self._zmp(self.nao.model, self.data, prev, self.q[k], self.q[k + 1],
-                                     self.T, self.p_z)))
-            self.q.pop(k - 1, None)
-            self.next = k + 1
-        return out
-
-
-#: measured parts (FSR, joints, base) kept waiting for the rest of their stamp
-PENDING_STAMPS = 20
-
-
-class MeasuredZmp:
-    """Pairs FSR readings, measured joints and measured base pose of one stamp -> FSR ZMP."""
-
-    def __init__(self, nao, p_z: float):
-        import pinocchio as pin
-
-        self._pin, self.nao, self.p_z = pin, nao, p_z
-        self.data = nao.model.createData()
-        self._parts: dict[int, dict[str, np.ndarray]] = {}
-
-    def add(self, t_ns: int, **part) -> tuple[np.ndarray, float] | None:
-        """The ZMP (2,) and load once all three parts of ``t_ns`` arrived (else None)."""
-        from wpg_core.zmp_estimation import zmp_from_fsr
-
-        parts = self._parts.setdefault(t_ns, {})
-        parts.update(part)
-        if len(parts) < 3:
-            while len(self._parts) > PENDING_STAMPS:       # a part that never came
-                del self._parts[min(self._parts)]
-            return None
-        del self._parts[t_ns]
-        for old in [t for t in self._parts if t < t_ns]:      # stale halves
-            del self._parts[old]
-        q = np.concatenate([parts["base"], parts["joints"]])
-        self._pin.framesForwardKinematics(self.nao.model, self.data, q)
-        soles = {side: self.data.oMf[self.nao.frame_id[frame]]
-                 for side, frame in (("left", "l_sole"), ("right", "r_sole"))}
-        fsr = parts["fsr"]                                     # LoLA order: L FL FR RL RR, R ...
-        return zmp_from_fsr(self.nao, soles, {"left": fsr[:4], "right": fsr[4:8]}, self.p_z)
+from wpg_msgs_py.topics import (BASE_POSE, BASE_POSE_MEASURED, FSR, JOINT_COMMANDS,
+                                JOINT_STATES, STAGE1_BASE, STAGE1_JOINTS, ZMP_MEASURED,
+                                ZMP_REAL, ZMP_REAL_STAGE1)
+from wpg_ros.runtime.node_base import WpgNode
 
 
 class ZmpEstimatorNode(WpgNode):
-    def __init__(self, params_file=NODES_PARAMS, **kwargs):
-        super().__init__("zmp_estimator", params_file=params_file, section="zmp_estimator",
-                         **kwargs)
-        from wpg_core.model import NaoModel
+    NAME = "zmp_estimator"
 
-        self.pattern = load_pattern(self.params["pattern_params"])
-        self.t_ns = period_ns(self.pattern)
-        nao = NaoModel(self.params["model_params"] or None)
+    def __init__(self, params_file=None, **kwargs):
+        super().__init__(params_file=params_file, **kwargs)
         T, p_z = self.pattern.sample_time, self.pattern.zmp_height
-        self.streams = {1: ZmpStream(nao, T, p_z), 2: ZmpStream(nao, T, p_z)}
-        self.timer_tick = TickTimer()
-        self.pubs = {1: self.publisher(ZMP_REAL_STAGE1), 2: deep_publisher(self, ZMP_REAL)}
-        self.measured = MeasuredZmp(nao, p_z)
+        self.streams = {1: ZmpStream(self.nao, T, p_z), 2: ZmpStream(self.nao, T, p_z)}
+        self.pubs = {1: self.publisher(ZMP_REAL_STAGE1),
+                     2: self.publisher(ZMP_REAL, deep_history=True)}
+        self.measured = MeasuredZmp(self.nao, p_z)
         self.pub_measured = self.publisher(ZMP_MEASURED)
-        from wpg_ros.hal.sensors import FSR
-
-        self.subscription(FSR, self._measured_cb("fsr"), qos=deep(FSR.qos), raw=True)
+        self._deep_subscription(FSR, self._measured_cb("fsr"))
         self._measured_subs = None    # /joint_states, measured base: from the first FSR reading
         for stage, (jt, bt) in {1: (STAGE1_JOINTS, STAGE1_BASE),
                                 2: (JOINT_COMMANDS, BASE_POSE)}.items():   # CDR bytes
-            self.subscription(jt, self._part_cb(stage, "joints"), qos=deep(jt.qos), raw=True)
-            self.subscription(bt, self._part_cb(stage, "base"), qos=deep(bt.qos), raw=True)
+            self._deep_subscription(jt, self._part_cb(stage, "joints"))
+            self._deep_subscription(bt, self._part_cb(stage, "base"))
         self.diagnostics.update("OK", "ready")
+
+    def _deep_subscription(self, topic, callback):
+        """CDR bytes (raw) with a deep history: every sample of a stream must arrive."""
+        return self.subscription(topic, callback, qos=deep(topic.qos), raw=True)
 
     def _part_cb(self, stage: int, part: str):
         """Callback feeding one half (``joints`` or ``base``) of stage ``stage``'s samples."""
-        from wpg_msgs_py.convert import joint_positions
-
         parse = joint_positions if part == "joints" else base_from_msg
 
         def cb(data: bytes):
@@ -144,23 +69,19 @@ class ZmpEstimatorNode(WpgNode):
             except (ValueError, PipelineError) as exc:
                 self.diagnostics.update("ERROR", f"stage {stage} {part} of sample {j}: {exc}")
                 return
-            with self.timer_tick:
+            with self.tick_timer:
                 self._emit(stage, self.streams[stage].add(j, **{part: value}))
         return cb
 
     def _measured_cb(self, part: str):
         """Callback feeding one part of the measured ZMP (all three as CDR bytes, raw=True)."""
-        from wpg_msgs_py.convert import joint_positions
-
         def cb(msg: bytes):
             if part == "fsr" and self._measured_subs is None:
                 # a robot with foot sensors: now follow its joints and base too (a kinematic
                 # HAL has no FSRs, and /joint_states every tick would cost for nothing)
                 self._measured_subs = (
-                    self.subscription(JOINT_STATES, self._measured_cb("joints"),
-                                      qos=deep(JOINT_STATES.qos), raw=True),
-                    self.subscription(BASE_POSE_MEASURED, self._measured_cb("base"),
-                                      qos=deep(BASE_POSE_MEASURED.qos), raw=True))
+                    self._deep_subscription(JOINT_STATES, self._measured_cb("joints")),
+                    self._deep_subscription(BASE_POSE_MEASURED, self._measured_cb("base")))
             try:
                 if part == "fsr":
                     value = cdr.joint_state_from(msg)[5]               # the forces, in effort
@@ -190,12 +111,10 @@ class ZmpEstimatorNode(WpgNode):
                                                        j * self.t_ns))
             if stage == 1 and j % 100 == 0:
                 self.diagnostics.update("OK", "estimating", sample=j,
-                                        **self.timer_tick.values())
+                                        **self.tick_timer.values())
 
 
-def main(args=None) -> int:
-    return run_node(ZmpEstimatorNode, args)
-
+main = ZmpEstimatorNode.main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -2,7 +2,7 @@
 run one walk with it (:func:`run_suite`, what ``wpg demo`` does); or build the nodes in one
 process (:func:`node_factory`, tests).
 
-Node graph (topics in ../README, "Node suite")::
+Node graph (topics in docs/interfaces.md)::
 
     /goal_pose, /wpg/footstep_goals ─► footstep_planner ─► /wpg/footsteps ─┐
     /joint_states (tick) ─────────────────────────────────────────────────► preview_controller
