@@ -109,8 +109,8 @@ class PikStream:
         self.q = np.array(q_start, dtype=float)
         self.q_before = self.q.copy()
         self._head = nao.frame_id["head"]
-        self._soles = {}                  # side -> (row bytes, its sole_pose): a foot that
-                                          # stays (the support foot) keeps its SE3
+        # side -> (row bytes, its sole_pose): a foot that stays (the support foot) keeps its SE3
+        self._soles: dict[str, tuple[bytes, pin.SE3]] = {}
 
     def _sole(self, side: str, row) -> pin.SE3:
         key = np.asarray(row, dtype=float).tobytes()
@@ -295,7 +295,8 @@ class PatternGenerator:
             # two pik_solver nodes do) and not from where stage 1 left it
             ik2 = PrioritizedIK(self.nao, p.ik, solver=self.ik.solver_name)
             if stance_is_stateless:
-                ik2.set_posture(self.ik.stack.q_ref)     # what start_configuration sets
+                assert self.ik.stack.q_ref is not None   # set by start_configuration
+                ik2.set_posture(self.ik.stack.q_ref)
                 q0_2 = q0
             else:
                 q0_2 = start_configuration(self.nao, ik2, p, {s: feet[s][0] for s in SIDES},

@@ -19,7 +19,7 @@ class PlannerState:
     def __init__(self, pattern, nao, limits, margin: int):
         self.pattern, self.nao, self.limits, self.margin = pattern, nao, limits, int(margin)
         self.stance = initial_stance()
-        self.plan = None
+        self.plan: FootstepPlan | None = None
         self.start: int | None = None     # absolute sample of the plan's start
         self.end: int | None = None       # first sample after it
         self.boundaries: list[int] = []   # sample at the end of each step's single support
@@ -39,6 +39,7 @@ class PlannerState:
         if self._idle(frontier):
             return Cut(dict(self.stance), None, [], frontier + self.margin + lead, None,
                        self.plan_id)
+        assert self.plan is not None and self.start is not None      # not idle: walking
         for n, boundary in enumerate(self.boundaries, start=1):   # keep steps 1..n: p_0 .. p_n
             if boundary >= frontier + self.margin + lead:
                 soles = self.plan.soles()[:n + 1]
@@ -60,7 +61,11 @@ class PlannerState:
         ``"at_goal"`` when standing and there is nothing to walk."""
         if cut.boundary is None and not steps:
             return "at_goal"
-        initial = dict(self.stance) if cut.boundary is None else dict(self.plan.initial)
+        if cut.boundary is None:
+            initial = dict(self.stance)
+        else:
+            assert self.plan is not None           # a cut at a boundary is of the plan walked
+            initial = dict(self.plan.initial)
         plan = FootstepPlan(initial=initial, steps=list(cut.kept) + list(steps))
         validate_plan(plan, self.nao, self.pattern.com_height)
         tl = build_timeline(plan, self.pattern.timing, self.pattern.sample_time)

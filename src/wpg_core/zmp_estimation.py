@@ -206,7 +206,8 @@ def zmp_double_support(zmp_r, fz_r: float, zmp_l, fz_l: float) -> tuple[np.ndarr
     total = sum(f for _, f in loaded)
     if not total > 0.0:
         raise ValueError(f"vertical loads right {fz_r} N, left {fz_l} N: no foot is loaded")
-    return sum(z * f for z, f in loaded) / total, total
+    zmp = np.sum([z * f for z, f in loaded], axis=0) / total
+    return zmp, float(total)
 
 
 def zmp_from_fsr(nao: NaoModel, sole_poses: Mapping[str, pin.SE3],

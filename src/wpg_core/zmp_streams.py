@@ -24,7 +24,7 @@ class ZmpStream:
         self._base: dict[int, np.ndarray] = {}
         self.q: dict[int, np.ndarray] = {}
         self.first: int | None = None
-        self.next = None                  # next sample whose ZMP is due
+        self.next: int | None = None      # next sample whose ZMP is due
 
     def add(self, j: int, joints=None, base=None) -> list[tuple[int, np.ndarray]]:
         if joints is not None:
@@ -35,7 +35,7 @@ class ZmpStream:
             self.q[j] = np.concatenate([self._base.pop(j), self._joints.pop(j)])
             if self.first is None:
                 self.first = self.next = j
-        out = []
+        out: list[tuple[int, np.ndarray]] = []
         while self.next is not None and self.next + 1 in self.q:
             k = self.next
             prev = self.q[k - 1] if k - 1 in self.q else self.q[k]

@@ -160,10 +160,14 @@ def multi_dof_trajectory(stamp_ns: int, frame_id: str, joint_names: Sequence[str
 _STRUCTS = {e: (struct.Struct(e + "I"), struct.Struct(e + "iI")) for e in "<>"}
 
 
+#: what a ``raw=True`` subscription hands its callback
+Buffer = bytes | bytearray | memoryview
+
+
 class _Reader:
     __slots__ = ("d", "o", "e", "what", "_u32", "_time")
 
-    def __init__(self, data: bytes, what: str) -> None:
+    def __init__(self, data: Buffer, what: str) -> None:
         self.d, self.what = data, what
         if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
             raise CdrError(f"{what}: not a plain CDR message (encapsulation "
@@ -239,26 +243,26 @@ class _Reader:
         return self.time(), self.string()
 
 
-def header_of(data: bytes) -> tuple[int, str]:
+def header_of(data: Buffer) -> tuple[int, str]:
     """(stamp ns, frame_id) of any message starting with a std_msgs/Header."""
     return _Reader(data, "header").header()
 
 
-def point_stamped_from(data: bytes) -> tuple[int, str, np.ndarray]:
+def point_stamped_from(data: Buffer) -> tuple[int, str, np.ndarray]:
     """(stamp ns, frame_id, xyz (3,)) of a geometry_msgs/PointStamped."""
     r = _Reader(data, "PointStamped")
     stamp, frame = r.header()
     return stamp, frame, r.f64(3)
 
 
-def pose_stamped_from(data: bytes) -> tuple[int, str, np.ndarray]:
+def pose_stamped_from(data: Buffer) -> tuple[int, str, np.ndarray]:
     """(stamp ns, frame_id, (x, y, z, qx, qy, qz, qw)) of a geometry_msgs/PoseStamped."""
     r = _Reader(data, "PoseStamped")
     stamp, frame = r.header()
     return stamp, frame, r.f64(7)
 
 
-def joint_state_from(data: bytes, expect_names: tuple[str, ...] | None = None
+def joint_state_from(data: Buffer, expect_names: tuple[str, ...] | None = None
                      ) -> tuple[int, str, list[str], np.ndarray, np.ndarray, np.ndarray]:
     """(stamp ns, frame_id, names, position, velocity, effort) of a sensor_msgs/JointState;
     ``expect_names``: the names it usually carries (then they are compared, not parsed)."""
@@ -268,7 +272,7 @@ def joint_state_from(data: bytes, expect_names: tuple[str, ...] | None = None
     return stamp, frame, names, r.f64_seq(), r.f64_seq(), r.f64_seq()
 
 
-def multi_dof_trajectory_from(data: bytes) -> tuple[int, str, list[str], list[np.ndarray]]:
+def multi_dof_trajectory_from(data: Buffer) -> tuple[int, str, list[str], list[np.ndarray]]:
     """(stamp ns, frame_id, joint_names, [transforms (n, 7) of each point]) of a
     trajectory_msgs/MultiDOFJointTrajectory (velocities, accelerations, times skipped)."""
     r = _Reader(data, "MultiDOFJointTrajectory")

@@ -22,7 +22,7 @@ from wpg_core.joints import JOINT_NAMES
 from . import cdr
 from .topics import FRAME_WORLD
 
-#: what a ``raw=True`` subscription hands its callback
+#: what a ``raw=True`` subscription hands its callback (``isinstance`` form of cdr.Buffer)
 RAW = (bytes, bytearray, memoryview)
 
 
