@@ -25,10 +25,22 @@ from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEP_GOALS, FOOTSTEPS, GAZE_TAR
                                 STAGE2_TASKS)
 from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.executor import LeanExecutor
-from wpg_ros.runtime.launch import node_factory
+from wpg_ros.runtime.launch import NODES
 from wpg_msgs_py.pipeline import tasks_msg
 
 T_NS = 10_000_000
+
+
+def node_factory(name: str, params_file=None, **kwargs):
+    """A callable building node ``name`` of the suite (wpg_ros.runtime.launch.NODES) in this
+    process; ``params_file``: its parameter file (default: the node's own)."""
+    import importlib
+
+    module, class_name, _argv = NODES[name]
+    cls = getattr(importlib.import_module(module), class_name)
+    if name.startswith("pik_stage"):
+        return lambda: cls(int(name[-1]), params_file, **kwargs)
+    return lambda: cls(params_file, **kwargs)
 
 
 class Graph:

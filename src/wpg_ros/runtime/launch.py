@@ -1,6 +1,6 @@
 """The launcher: start the node suite, every node as its own process (:func:`start_suite`), and
-run one walk with it (:func:`run_suite`, what ``wpg demo`` does); or build the nodes in one
-process (:func:`node_factory`, tests).
+run one walk with it (:func:`run_suite`, what ``wpg demo`` does). ``NODES`` names each node's
+module and class (``wpg node NAME``; tests build them in one process).
 
 Node graph (topics in docs/interfaces.md)::
 
@@ -17,7 +17,6 @@ Node graph (topics in docs/interfaces.md)::
 
 from __future__ import annotations
 
-import importlib
 import json
 import time
 from collections.abc import Mapping
@@ -46,19 +45,6 @@ RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
 
 class DemoError(RuntimeError):
     """A failed run (one line first)."""
-
-
-def node_factory(name: str, params_file=None, **kwargs):
-    """A callable building node ``name`` in this process (for an in-process executor);
-    ``params_file``: its parameter file (default: the node's own, params/nodes.yaml or
-    params/nao_hal.yaml)."""
-    if name not in NODES:
-        raise KeyError(f"unknown node {name!r}; nodes: {', '.join(SUITE)}")
-    module, class_name, _argv = NODES[name]
-    cls = getattr(importlib.import_module(module), class_name)
-    if name.startswith("pik_stage"):
-        return lambda: cls(int(name[-1]), params_file, **kwargs)
-    return lambda: cls(params_file, **kwargs)
 
 
 def realtime_overrides(params_file=None) -> dict[str, dict]:
