@@ -67,7 +67,7 @@ def _prim_end(size: int):
     return lambda pos, n: ((pos + size - 1) & mask) + size * n if n else pos
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sizer(cls):
     """A function (msg, pos) -> end position of ``msg`` serialised from body offset ``pos``."""
     steps = []
@@ -164,7 +164,8 @@ class McapRosWriter:
     def __init__(self, path: str | os.PathLike, *, compression: str = "none",
                  chunk_size: int = 1024 * 1024):
         if compression not in _COMPRESSION:
-            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}, got {compression!r}")
+            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}, "
+                             f"got {compression!r}")
         self.path = Path(path)
         self.tmp_path = self.path.with_name(self.path.name + ".tmp")
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -212,7 +213,7 @@ class McapRosWriter:
     # ------------------------------------------------------------------ writing
 
     def write(self, topic: str, msg, stamp_ns: int, publish_time_ns: int | None = None) -> None:
-        """Serialise the rclpy message ``msg`` and write it on ``topic`` at log time ``stamp_ns``."""
+        """Serialise the rclpy message ``msg``, write it on ``topic`` at log time ``stamp_ns``."""
         ch = self._channels.get(topic)
         if ch is None:
             self.add_topic(topic, type(msg))
@@ -320,7 +321,7 @@ class McapRosWriter:
             except FileNotFoundError:
                 pass
 
-    def __enter__(self) -> "McapRosWriter":
+    def __enter__(self) -> McapRosWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -11,8 +11,12 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from wpg_core.footsteps import FootstepPlan
 
 
 class RecordingError(ValueError):
@@ -33,7 +37,7 @@ class RecordedRun:
     path: Path
     sample_ns: int
     series: dict[str, dict[int, np.ndarray]]
-    plan: object | None = None
+    plan: FootstepPlan | None = None
     plan_start: int | None = None
     landmark: np.ndarray | None = None
     obstacles: tuple[dict, ...] = field(default=())
@@ -67,6 +71,7 @@ def read_run(path: str | os.PathLike, topics=None, sample_ns: int | None = None
     series: dict[str, dict[int, np.ndarray]] = {}
     plan = start = landmark = None
     obstacles: tuple[dict, ...] = ()
+    msg: Any
     for topic, _, msg in read_messages(path, topics):
         if topic == "/wpg/footsteps":
             try:

@@ -20,7 +20,7 @@ def _measured_figures(run: RecordedRun, result, start: int) -> dict:
     """What the robot (or MuJoCo) measured: FSR ZMP vs ZMP_ref, and whether the base fell."""
     from wpg_core.metrics import error_stats
 
-    out = {}
+    out: dict = {}
     n = len(result.times)
     measured = run.topic("/wpg/zmp/measured")
     got = [k for k in range(start, start + n) if k in measured]
@@ -53,7 +53,7 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
     p = load_pattern_params(None)
     nao = NaoModel()
     path, plan, start = run.path, run.plan, run.plan_start
-    if plan is None:
+    if plan is None or start is None:
         raise RecordingError(f"{path}: no /wpg/footsteps recorded")
     tl = build_timeline(plan, p.timing, p.sample_time)
     n = tl.n_samples
