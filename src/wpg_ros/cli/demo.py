@@ -51,16 +51,12 @@ def start_posture() -> list[float]:
     """The 22 joint angles of the still stance the PIK nodes start from (pik_solver), so that the
     robot (nao_hal's backend) starts there rather than at the zero posture."""
     from wpg_core.config import load_pattern_params
-    from wpg_core.footsteps import initial_stance
     from wpg_core.ik import PrioritizedIK
     from wpg_core.model import NaoModel
-    from wpg_core.pattern import start_configuration
+    from wpg_core.pattern import standing_configuration
 
     pattern, nao = load_pattern_params(None), NaoModel()
-    st = initial_stance()
-    feet = {s: np.array([st[s].x, st[s].y, 0.0, st[s].theta]) for s in st}
-    q0 = start_configuration(nao, PrioritizedIK(nao, pattern.ik), pattern, feet,
-                             np.asarray(pattern.landmark, dtype=float))
+    q0 = standing_configuration(nao, PrioritizedIK(nao, pattern.ik), pattern)
     return [float(v) for v in q0[7:]]
 
 
