@@ -55,8 +55,9 @@ def main() -> None:
 
     def random_q():
         quat = rng.normal(size=4)
-        return np.concatenate([rng.uniform(-1, 1, 3), quat / np.linalg.norm(quat),
-                               rng.uniform(nao.lower, nao.upper)])
+        return np.concatenate(
+            [rng.uniform(-1, 1, 3), quat / np.linalg.norm(quat), rng.uniform(nao.lower, nao.upper)]
+        )
 
     qs = [random_q() for _ in range(args.calls)]
     vs = [rng.normal(size=model.nv) for _ in range(args.calls)]
@@ -71,27 +72,38 @@ def main() -> None:
 
     cases = [
         ("forward_kinematics", lambda q, v: kin.forward_kinematics(model, data, q)),
-        ("geometric_jacobian (1 frame)", lambda q, v: kin.geometric_jacobian(model, data, q,
-                                                                             "r_sole")),
-        ("analytical_jacobian (1 frame)", lambda q, v: kin.analytical_jacobian(model, data, q,
-                                                                               "r_sole")),
-        ("mobile_base_geometric_jacobian", lambda q, v: kin.mobile_base_geometric_jacobian(
-            model, data, q, "r_sole")),
-        ("mobile_base_analytical_jacobian", lambda q, v: kin.mobile_base_analytical_jacobian(
-            model, data, q, "r_sole")),
+        (
+            "geometric_jacobian (1 frame)",
+            lambda q, v: kin.geometric_jacobian(model, data, q, "r_sole"),
+        ),
+        (
+            "analytical_jacobian (1 frame)",
+            lambda q, v: kin.analytical_jacobian(model, data, q, "r_sole"),
+        ),
+        (
+            "mobile_base_geometric_jacobian",
+            lambda q, v: kin.mobile_base_geometric_jacobian(model, data, q, "r_sole"),
+        ),
+        (
+            "mobile_base_analytical_jacobian",
+            lambda q, v: kin.mobile_base_analytical_jacobian(model, data, q, "r_sole"),
+        ),
         ("com_jacobian", lambda q, v: kin.com_jacobian(model, data, q)),
         ("momentum", lambda q, v: kin.momentum(model, data, q, v)),
         ("FK + 3 frame Jacobians + CoM Jacobian + momentum", all_of_it),
     ]
 
-    print(f"Python {platform.python_version()}, numpy {np.__version__}, "
-          f"pinocchio {pin.__version__}")
+    print(
+        f"Python {platform.python_version()}, numpy {np.__version__}, pinocchio {pin.__version__}"
+    )
     print(f"CPU: {cpu_name()}")
-    print(f"model: nq {model.nq}, nv {model.nv}, {model.njoints - 1} joints; "
-          f"median of {args.calls} random configurations")
+    print(
+        f"model: nq {model.nq}, nv {model.nv}, {model.njoints - 1} joints; "
+        f"median of {args.calls} random configurations"
+    )
     arg_list = list(zip(qs, vs))
     for fn_name, fn in cases:
-        fn(*arg_list[0])                                          # warm-up
+        fn(*arg_list[0])  # warm-up
         print(f"  {fn_name:<50} {median_us(fn, arg_list):8.1f} us")
 
     # multibody ZMP of a smooth K-sample walk-like joint trajectory
@@ -102,16 +114,19 @@ def main() -> None:
     traj = np.tile(q0, (K, 1))
     traj[:, 0] = 0.05 * t
     traj[:, 1] = 0.03 * np.sin(np.pi * t)
-    traj[:, 7:] = 0.5 * (nao.lower + nao.upper) + 0.1 * np.sin(2 * t[:, None]
-                                                               + rng.uniform(0, 6, 22))
-    multibody_zmp_trajectory(model, data, traj, T)               # warm-up
+    traj[:, 7:] = 0.5 * (nao.lower + nao.upper) + 0.1 * np.sin(
+        2 * t[:, None] + rng.uniform(0, 6, 22)
+    )
+    multibody_zmp_trajectory(model, data, traj, T)  # warm-up
     runs = []
     for _ in range(20):
         t0 = time.perf_counter()
         multibody_zmp_trajectory(model, data, traj, T)
         runs.append(time.perf_counter() - t0)
-    print(f"  {'multibody_zmp_trajectory (' + str(K) + ' samples)':<50} "
-          f"{statistics.median(runs) * 1e3:8.2f} ms (median of 20)")
+    print(
+        f"  {'multibody_zmp_trajectory (' + str(K) + ' samples)':<50} "
+        f"{statistics.median(runs) * 1e3:8.2f} ms (median of 20)"
+    )
 
 
 if __name__ == "__main__":

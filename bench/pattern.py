@@ -13,7 +13,6 @@ two-stage walk <= 0.75 s per 750 samples. With --repeat N: the best of N, and th
 Figures only: nothing here asserts a time.
 """
 
-
 from __future__ import annotations
 
 import argparse
@@ -35,8 +34,8 @@ from wpg_core.metrics import summarize  # noqa: E402
 from wpg_core.model import NaoModel  # noqa: E402
 from wpg_core.pattern import PatternGenerator  # noqa: E402
 
-PIK_TARGET_MS = 0.5           # ms per sample per stage (issue #3)
-WALK_TARGET_S = 0.75          # two-stage wall time per 750 samples (issue #3)
+PIK_TARGET_MS = 0.5  # ms per sample per stage (issue #3)
+WALK_TARGET_S = 0.75  # two-stage wall time per 750 samples (issue #3)
 TARGET_SAMPLES = 750
 
 
@@ -46,8 +45,10 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=1, help="best of N runs per walk and solver")
     ap.add_argument("--no-pink", action="store_true")
     args = ap.parse_args(argv)
-    print(f"python {platform.python_version()}, numpy {np.__version__}, pinocchio "
-          f"{pin.__version__}, {platform.processor() or platform.machine()}")
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, pinocchio "
+        f"{pin.__version__}, {platform.processor() or platform.machine()}"
+    )
     nao = NaoModel()
     params = load_pattern_params()
     for name in args.walks:
@@ -70,20 +71,24 @@ def main(argv=None) -> int:
             e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
             duration = n * s["sample_time"]
             per750 = wall * TARGET_SAMPLES / n
-            ok = (per750 <= WALK_TARGET_S and max(per["stage1"], per["stage2"]) <= PIK_TARGET_MS)
+            ok = per750 <= WALK_TARGET_S and max(per["stage1"], per["stage2"]) <= PIK_TARGET_MS
             median = f" (median {np.median(walls):.3f} s)" if len(walls) > 1 else ""
-            print(f"== {name} [{solver}] {n} samples ({duration:.2f} s of walk): wall {wall:.3f} s"
-                  f"{median} = {duration / wall:.1f}x real time, {per750:.3f} s per "
-                  f"{TARGET_SAMPLES} samples; PIK {per['stage1']:.3f} / {per['stage2']:.3f} ms per"
-                  f" sample (stage 1 / 2); issue #3 (<= {WALK_TARGET_S} s, <= {PIK_TARGET_MS} ms)"
-                  f" {'OK' if ok else 'MISSED'}")
-            print(f"   ZMP error rms/max stage 1 {1e3 * e1['rms']:.2f}/{1e3 * e1['max']:.2f} mm, "
-                  f"stage 2 {1e3 * e2['rms']:.2f}/{1e3 * e2['max']:.2f} mm: cut x"
-                  f"{e1['rms'] / e2['rms']:.1f} rms, x{e1['max'] / e2['max']:.1f} max (target "
-                  f"x5 max); support margin min {1e3 * s['support_margin_min']:.1f} mm; gaze max "
-                  f"{s['gaze_error_max_deg']:.2f} deg; foot placement max "
-                  f"{1e3 * s['foot_placement_error_max']:.3f} mm; joint-limit violations "
-                  f"{s['joint_limit_violations']}, velocity {s['joint_velocity_violations']}")
+            print(
+                f"== {name} [{solver}] {n} samples ({duration:.2f} s of walk): wall {wall:.3f} s"
+                f"{median} = {duration / wall:.1f}x real time, {per750:.3f} s per "
+                f"{TARGET_SAMPLES} samples; PIK {per['stage1']:.3f} / {per['stage2']:.3f} ms per"
+                f" sample (stage 1 / 2); issue #3 (<= {WALK_TARGET_S} s, <= {PIK_TARGET_MS} ms)"
+                f" {'OK' if ok else 'MISSED'}"
+            )
+            print(
+                f"   ZMP error rms/max stage 1 {1e3 * e1['rms']:.2f}/{1e3 * e1['max']:.2f} mm, "
+                f"stage 2 {1e3 * e2['rms']:.2f}/{1e3 * e2['max']:.2f} mm: cut x"
+                f"{e1['rms'] / e2['rms']:.1f} rms, x{e1['max'] / e2['max']:.1f} max (target "
+                f"x5 max); support margin min {1e3 * s['support_margin_min']:.1f} mm; gaze max "
+                f"{s['gaze_error_max_deg']:.2f} deg; foot placement max "
+                f"{1e3 * s['foot_placement_error_max']:.3f} mm; joint-limit violations "
+                f"{s['joint_limit_violations']}, velocity {s['joint_velocity_violations']}"
+            )
     if not args.no_pink:
         import ik as ik_bench
 

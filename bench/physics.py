@@ -45,10 +45,15 @@ def main() -> None:
     replay_joints(q0, np.tile(q0[7:], (n, 1)), 0.01, sim=sim, hold=0.0)
     replayed = time.perf_counter() - t
 
-    print(f"{args.seconds:.1f} s simulated (timestep {sim.model.opt.timestep * 1e3:.1f} ms, "
-          f"{sim.physics.integrator})")
-    for label, wall in (("raw mj_step", raw), ("NaoSim.step (+ FSR readout)", stepped),
-                        ("replay (+ ZMP, support polygon)", replayed)):
+    print(
+        f"{args.seconds:.1f} s simulated (timestep {sim.model.opt.timestep * 1e3:.1f} ms, "
+        f"{sim.physics.integrator})"
+    )
+    for label, wall in (
+        ("raw mj_step", raw),
+        ("NaoSim.step (+ FSR readout)", stepped),
+        ("replay (+ ZMP, support polygon)", replayed),
+    ):
         print(f"  {label:34s} {wall:7.3f} s wall   realtime x{args.seconds / wall:7.1f}")
 
 

@@ -45,15 +45,21 @@ def _steal_s() -> float:
     return int(fields[8]) / os.sysconf("SC_CLK_TCK") if len(fields) > 8 else 0.0
 
 
-def run(realtime: bool, goal, duration: float, samples: int,
-        normal_scheduler: bool = False) -> dict:
+def run(
+    realtime: bool, goal, duration: float, samples: int, normal_scheduler: bool = False
+) -> dict:
     from ros_helpers import ros_graph
-
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
-    from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
-                                    JOINT_STATES, LANDMARK)
-    from wpg_ros.runtime.launch import SUITE, realtime_overrides, start_suite
     from wpg_msgs_py.pipeline import sample_index
+    from wpg_msgs_py.topics import (
+        DIAGNOSTICS,
+        FOOTSTEPS,
+        GOAL_POSE,
+        JOINT_COMMANDS,
+        JOINT_STATES,
+        LANDMARK,
+    )
+    from wpg_ros.runtime.launch import SUITE, realtime_overrides, start_suite
 
     T_NS = 10_000_000
     out: dict = {}
@@ -67,22 +73,43 @@ def run(realtime: bool, goal, duration: float, samples: int,
         # real time: the overrides of params/nodes.yaml wpg_demo.realtime, as wpg demo gives them
         # (--normal-scheduler: without their SCHED_FIFO priorities)
         plain = {n: {"sched_priority": 0} for n in SUITE} if normal_scheduler else None
-        start_suite(procs, hal_params={"mode": "realtime" if realtime else "lockstep",
-                                       "watchdog_periods": 3 if realtime else 100},
-                    realtime=realtime, node_params=plain)
-        lead = (int(realtime_overrides().get("preview_controller", {}).get("command_lead", 0))
-                if realtime else 0)             # command k is made on the state of tick k - lead
+        start_suite(
+            procs,
+            hal_params={
+                "mode": "realtime" if realtime else "lockstep",
+                "watchdog_periods": 3 if realtime else 100,
+            },
+            realtime=realtime,
+            node_params=plain,
+        )
+        lead = (
+            int(realtime_overrides().get("preview_controller", {}).get("command_lead", 0))
+            if realtime
+            else 0
+        )  # command k is made on the state of tick k - lead
         cmd_t: dict[int, float] = {}
         state_t: dict[int, float] = {}
         plan_t: list[float] = []
         diags: dict[str, dict] = {}
         node = probe.node
-        node.create_subscription(JOINT_COMMANDS.type, JOINT_COMMANDS.name, lambda m: cmd_t.setdefault(
-            sample_index(m.header.stamp, T_NS), time.perf_counter()), 1000)
-        node.create_subscription(JOINT_STATES.type, JOINT_STATES.name, lambda m: state_t.setdefault(
-            sample_index(m.header.stamp, T_NS), time.perf_counter()), 1000)
-        node.create_subscription(FOOTSTEPS.type, FOOTSTEPS.name,
-                                 lambda m: plan_t.append(time.perf_counter()), FOOTSTEPS.qos)
+        node.create_subscription(
+            JOINT_COMMANDS.type,
+            JOINT_COMMANDS.name,
+            lambda m: cmd_t.setdefault(sample_index(m.header.stamp, T_NS), time.perf_counter()),
+            1000,
+        )
+        node.create_subscription(
+            JOINT_STATES.type,
+            JOINT_STATES.name,
+            lambda m: state_t.setdefault(sample_index(m.header.stamp, T_NS), time.perf_counter()),
+            1000,
+        )
+        node.create_subscription(
+            FOOTSTEPS.type,
+            FOOTSTEPS.name,
+            lambda m: plan_t.append(time.perf_counter()),
+            FOOTSTEPS.qos,
+        )
 
         hal: dict = {}
 
@@ -93,9 +120,12 @@ def run(realtime: bool, goal, duration: float, samples: int,
                     diags[st.name.lstrip("/")] = vals
                 if st.name.lstrip("/") == "nao_hal" and "missed_deadlines" in vals:
                     if hal and vals["missed_deadlines"] != hal["missed_deadlines"]:
-                        print(f"  [nao_hal missed tick {vals['last_missed_tick']}: "
-                              f"{st.message}]", flush=True)
+                        print(
+                            f"  [nao_hal missed tick {vals['last_missed_tick']}: {st.message}]",
+                            flush=True,
+                        )
                     hal.update(vals)
+
         node.create_subscription(DIAGNOSTICS.type, DIAGNOSTICS.name, on_diag, 100)
         t_start = time.monotonic()
         procs.wait_for_nodes(list(SUITE), timeout=60, node=node)
@@ -109,8 +139,9 @@ def run(realtime: bool, goal, duration: float, samples: int,
         t_goal = time.perf_counter()
         probe.publish(GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0))
         probe.spin_until(lambda: any(t > t_goal for t in cmd_t.values()), what="a command")
-        out["goal_to_first_command_ms"] = 1e3 * (min(t for t in cmd_t.values() if t > t_goal)
-                                                 - t_goal)
+        out["goal_to_first_command_ms"] = 1e3 * (
+            min(t for t in cmd_t.values() if t > t_goal) - t_goal
+        )
         probe.spin_until(lambda: bool(plan_t), what="/wpg/footsteps")
         out["goal_to_plan_ms"] = 1e3 * (plan_t[0] - t_goal)
         c0 = {p.name: _cpu(p.pid) for p in procs.processes}
@@ -118,57 +149,80 @@ def run(realtime: bool, goal, duration: float, samples: int,
         hal0 = dict(hal)
         steal0 = _steal_s()
         if realtime:
-            probe.spin_until(lambda: time.monotonic() - w0 > duration, timeout=duration + 30,
-                             what=f"{duration} s of walking")
+            probe.spin_until(
+                lambda: time.monotonic() - w0 > duration,
+                timeout=duration + 30,
+                what=f"{duration} s of walking",
+            )
         else:
-            probe.spin_until(lambda: max(cmd_t) - k0 >= samples, timeout=600,
-                             what=f"{samples} samples")
+            probe.spin_until(
+                lambda: max(cmd_t) - k0 >= samples, timeout=600, what=f"{samples} samples"
+            )
         wall = time.monotonic() - w0
-        hal1 = dict(hal)                  # the HAL's counters at the end of the window
+        hal1 = dict(hal)  # the HAL's counters at the end of the window
         out["steal_ms_per_s"] = 1e3 * (_steal_s() - steal0) / wall
         ticks = max(cmd_t) - k0
         out["ticks"] = ticks
         out["ticks_per_s"] = ticks / wall
-        out["cpu_ms_per_tick"] = {p.name: 1e3 * (_cpu(p.pid) - c0[p.name]) / max(ticks, 1)
-                                  for p in procs.processes}
+        out["cpu_ms_per_tick"] = {
+            p.name: 1e3 * (_cpu(p.pid) - c0[p.name]) / max(ticks, 1) for p in procs.processes
+        }
         ks = [k for k in range(k0, max(cmd_t)) if k in cmd_t]
         missed = sum(1 for k in ks if k + 1 in state_t and cmd_t[k] > state_t[k + 1])
         absent = sum(1 for k in range(k0, max(cmd_t)) if k not in cmd_t)
         out["missed_deadlines"] = missed + absent
         lat = np.array([1e3 * (cmd_t[k] - state_t[k - lead]) for k in ks if k - lead in state_t])
         out["command_lead"] = lead
-        out["tick_latency_ms"] = {"p50": float(np.percentile(lat, 50)),
-                                  "p99": float(np.percentile(lat, 99))} if lat.size else {}
+        out["tick_latency_ms"] = (
+            {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99))}
+            if lat.size
+            else {}
+        )
         try:
             probe.spin_until(lambda: len(diags) >= 5, timeout=5, what="node timings")
         except AssertionError:
-            pass                      # a node in fault or WARN reports no timings
-        out["node_tick_ms"] = {n: {k: float(v[k]) for k in ("tick_ms_p50", "tick_ms_p99")}
-                               for n, v in sorted(diags.items())}
+            pass  # a node in fault or WARN reports no timings
+        out["node_tick_ms"] = {
+            n: {k: float(v[k]) for k in ("tick_ms_p50", "tick_ms_p99")}
+            for n, v in sorted(diags.items())
+        }
         if realtime and hal1 and hal0:  # nao_hal's own count (1 Hz status: window +- 1 s)
-            out["hal_missed_deadlines"] = (int(hal1["missed_deadlines"])
-                                           - int(hal0["missed_deadlines"]))
+            out["hal_missed_deadlines"] = int(hal1["missed_deadlines"]) - int(
+                hal0["missed_deadlines"]
+            )
             out["hal_ticks"] = int(hal1["tick"]) - int(hal0["tick"])
     return out
 
 
 def report(label: str, r: dict) -> None:
     print(f"== {label}")
-    print(f"  start-up {r['startup_s']:.1f} s; goal -> first /joint_commands "
-          f"{r['goal_to_first_command_ms']:.1f} ms; goal -> /wpg/footsteps "
-          f"{r['goal_to_plan_ms']:.1f} ms")
-    print(f"  {r['ticks']} ticks, {r['ticks_per_s']:.1f} ticks/s; missed deadlines "
-          f"{r['missed_deadlines']}; latency state k -> command k + {r['command_lead']} "
-          + ", ".join(f"{k} {v:.1f} ms" for k, v in r["tick_latency_ms"].items()))
+    print(
+        f"  start-up {r['startup_s']:.1f} s; goal -> first /joint_commands "
+        f"{r['goal_to_first_command_ms']:.1f} ms; goal -> /wpg/footsteps "
+        f"{r['goal_to_plan_ms']:.1f} ms"
+    )
+    print(
+        f"  {r['ticks']} ticks, {r['ticks_per_s']:.1f} ticks/s; missed deadlines "
+        f"{r['missed_deadlines']}; latency state k -> command k + {r['command_lead']} "
+        + ", ".join(f"{k} {v:.1f} ms" for k, v in r["tick_latency_ms"].items())
+    )
     if "hal_missed_deadlines" in r:
-        print(f"  nao_hal: {r['hal_missed_deadlines']} of {r['hal_ticks']} ticks without the "
-              "command of the previous state (missed deadlines counted at the HAL)")
-    print("  node work per sample: " + "; ".join(
-        f"{n} p50 {v['tick_ms_p50']:.2f} / p99 {v['tick_ms_p99']:.2f} ms"
-        for n, v in r["node_tick_ms"].items()))
-    print("  CPU per tick: " + ", ".join(f"{n} {v:.1f} ms" for n, v in
-                                         r["cpu_ms_per_tick"].items())
-          + f"; CPU stolen by the hypervisor {r['steal_ms_per_s']:.0f} ms/s")
+        print(
+            f"  nao_hal: {r['hal_missed_deadlines']} of {r['hal_ticks']} ticks without the "
+            "command of the previous state (missed deadlines counted at the HAL)"
+        )
+    print(
+        "  node work per sample: "
+        + "; ".join(
+            f"{n} p50 {v['tick_ms_p50']:.2f} / p99 {v['tick_ms_p99']:.2f} ms"
+            for n, v in r["node_tick_ms"].items()
+        )
+    )
+    print(
+        "  CPU per tick: "
+        + ", ".join(f"{n} {v:.1f} ms" for n, v in r["cpu_ms_per_tick"].items())
+        + f"; CPU stolen by the hypervisor {r['steal_ms_per_s']:.0f} ms/s"
+    )
 
 
 def main() -> int:
@@ -176,8 +230,11 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="real-time walk (s)")
     parser.add_argument("--lockstep-samples", type=int, default=400)
     parser.add_argument("--skip-realtime", action="store_true")
-    parser.add_argument("--normal-scheduler", action="store_true",
-                        help="real time without the SCHED_FIFO priorities of params/nodes.yaml")
+    parser.add_argument(
+        "--normal-scheduler",
+        action="store_true",
+        help="real time without the SCHED_FIFO priorities of params/nodes.yaml",
+    )
     opts = parser.parse_args()
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
     report("lock-step", run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples))
@@ -185,8 +242,10 @@ def main() -> int:
         # ~60 s of walking: 0.05 m per step
         goal = (0.05 * opts.duration / 0.7, 0.05, 0.0)
         sched = "normal scheduler" if opts.normal_scheduler else "SCHED_FIFO"
-        report(f"real time, {opts.duration:.0f} s, {sched}",
-               run(True, goal, opts.duration, 0, opts.normal_scheduler))
+        report(
+            f"real time, {opts.duration:.0f} s, {sched}",
+            run(True, goal, opts.duration, 0, opts.normal_scheduler),
+        )
     print("targets: 0 missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms")
     return 0
 

@@ -20,8 +20,7 @@ BAGS = ROOT / "bags"
 #: absolute sole poses (x, y, theta): the first three steps of the seed's forward table
 FOOTSTEPS_SHORT = [(0.0, 0.1125, 0.0), (0.05, 0.0, 0.0), (0.1, 0.1125, 0.0)]
 GOAL_SHORT = (0.05, 0.0, 0.1)
-RUNS = {"footsteps_short": {"footsteps": FOOTSTEPS_SHORT},
-        "goal_short": {"goal": GOAL_SHORT}}
+RUNS = {"footsteps_short": {"footsteps": FOOTSTEPS_SHORT}, "goal_short": {"goal": GOAL_SHORT}}
 
 
 def compress(src: Path, dst: Path) -> None:
@@ -41,7 +40,7 @@ def record(name: str) -> Path:
     from wpg_ros.runtime.launch import run_suite
 
     with tempfile.TemporaryDirectory(prefix="wpg-bag-") as tmp:
-        run_suite(tmp, quiet=True, **RUNS[name])   # landmark: params/pattern.yaml's
+        run_suite(tmp, quiet=True, **RUNS[name])  # landmark: params/pattern.yaml's
         BAGS.mkdir(exist_ok=True)
         out = BAGS / f"{name}.mcap"
         compress(Path(tmp) / "run.mcap", out)
@@ -52,7 +51,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", choices=sorted(RUNS))
     opts = parser.parse_args()
-    for name in ([opts.only] if opts.only else RUNS):
+    for name in [opts.only] if opts.only else RUNS:
         path = record(name)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0

@@ -24,18 +24,22 @@ DOCS = ROOT / "docs" / "results"
 def row(name: str, s: dict) -> str:
     e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
     per = s["compute_time_per_sample_ms"]
-    return (f"| {name} | {s['samples']} | {1e3 * e1['rms']:.2f} / {1e3 * e1['max']:.2f} | "
-            f"{1e3 * e2['rms']:.2f} / {1e3 * e2['max']:.2f} | {e1['max'] / e2['max']:.1f}x | "
-            f"{1e3 * s['support_margin_min']:.1f} | {s['gaze_error_max_deg']:.2f} | "
-            f"{1e3 * s['foot_placement_error_max']:.3f} | {s['joint_limit_violations']} | "
-            f"{per['stage1']:.2f} / {per['stage2']:.2f} | {s['compute_time_s']:.2f} |")
+    return (
+        f"| {name} | {s['samples']} | {1e3 * e1['rms']:.2f} / {1e3 * e1['max']:.2f} | "
+        f"{1e3 * e2['rms']:.2f} / {1e3 * e2['max']:.2f} | {e1['max'] / e2['max']:.1f}x | "
+        f"{1e3 * s['support_margin_min']:.1f} | {s['gaze_error_max_deg']:.2f} | "
+        f"{1e3 * s['foot_placement_error_max']:.3f} | {s['joint_limit_violations']} | "
+        f"{per['stage1']:.2f} / {per['stage2']:.2f} | {s['compute_time_s']:.2f} |"
+    )
 
 
 def main() -> int:
-    lines = ["| walk | samples | ZMP error stage 1 rms / max (mm) | stage 2 rms / max (mm) | "
-             "max cut | support margin min (mm) | gaze error max (°) | foot placement max (mm) "
-             "| joint-limit violations | PIK ms/sample stage 1 / 2 | total s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| walk | samples | ZMP error stage 1 rms / max (mm) | stage 2 rms / max (mm) | "
+        "max cut | support margin min (mm) | gaze error max (°) | foot placement max (mm) "
+        "| joint-limit violations | PIK ms/sample stage 1 / 2 | total s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for name in WALKS:
         out = DOCS / name
         with tempfile.TemporaryDirectory() as tmp:
@@ -51,7 +55,8 @@ def main() -> int:
         lines.append(row(name, summary))
     table = "\n".join(lines) + "\n"
     (ROOT / "docs" / "results.md").write_text(
-        "# Results of the seed's four walks (`make results`)\n\n" + table)
+        "# Results of the seed's four walks (`make results`)\n\n" + table
+    )
     print(table)
     return 0
 

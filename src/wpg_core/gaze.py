@@ -29,11 +29,11 @@ def gaze_angles(head_position, landmark) -> tuple[np.ndarray, np.ndarray]:
     """ZYX yaw ψ and pitch θ (rad) of a frame at ``head_position`` (..., 3) whose x axis points
     at ``landmark`` (3,). Scalars for a single position, arrays (...) otherwise."""
     d = np.asarray(landmark, dtype=float) - np.asarray(head_position, dtype=float)
-    horizontal = np.hypot(d[..., 0], d[..., 1])           # seed eq. 3.20 prints a minus here
+    horizontal = np.hypot(d[..., 0], d[..., 1])  # seed eq. 3.20 prints a minus here
     if np.any(horizontal + np.abs(d[..., 2]) == 0.0):
         raise ValueError("the landmark is at the head position: no gaze direction")
-    yaw = np.arctan2(d[..., 1], d[..., 0])                 # eq. 3.20, atan2 for the quadrant
-    pitch = -np.arctan2(d[..., 2], horizontal)             # eq. 3.20 with the ZYX sign: up < 0
+    yaw = np.arctan2(d[..., 1], d[..., 0])  # eq. 3.20, atan2 for the quadrant
+    pitch = -np.arctan2(d[..., 2], horizontal)  # eq. 3.20 with the ZYX sign: up < 0
     return yaw, pitch
 
 

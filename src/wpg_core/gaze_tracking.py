@@ -13,8 +13,16 @@ from .footsteps import wrap_angle
 class GazeSmoother:
     """The aim point, sample by sample (numpy only)."""
 
-    def __init__(self, start, sample_time: float, angular_speed: float, head_height: float,
-                 yaw_range, pitch_range, margin: float):
+    def __init__(
+        self,
+        start,
+        sample_time: float,
+        angular_speed: float,
+        head_height: float,
+        yaw_range,
+        pitch_range,
+        margin: float,
+    ):
         self.aim = np.array(start, dtype=float)
         self.landmark = self.aim.copy()
         self.step = float(angular_speed) * float(sample_time)
@@ -28,19 +36,21 @@ class GazeSmoother:
         d = self.landmark - head
         dist = float(np.linalg.norm(d))
         yaw = float(wrap_angle(math.atan2(d[1], d[0]) - heading))
-        pitch = -math.atan2(d[2], math.hypot(d[0], d[1]))      # ZYX: looking up is < 0
+        pitch = -math.atan2(d[2], math.hypot(d[0], d[1]))  # ZYX: looking up is < 0
         cy = min(max(yaw, self.yaw_range[0]), self.yaw_range[1])
         cp = min(max(pitch, self.pitch_range[0]), self.pitch_range[1])
         if cy == yaw and cp == pitch:
             self.warning = None
             return self.landmark
-        self.warning = (f"landmark {self.landmark.round(3).tolist()} is outside the head's range "
-                        f"(yaw {math.degrees(yaw):.0f} deg, pitch {math.degrees(pitch):.0f} deg "
-                        f"from the stance; limits yaw {math.degrees(self.yaw_range[0]):.0f}.."
-                        f"{math.degrees(self.yaw_range[1]):.0f}, pitch "
-                        f"{math.degrees(self.pitch_range[0]):.0f}.."
-                        f"{math.degrees(self.pitch_range[1]):.0f} deg): aiming at the nearest "
-                        f"reachable direction")
+        self.warning = (
+            f"landmark {self.landmark.round(3).tolist()} is outside the head's range "
+            f"(yaw {math.degrees(yaw):.0f} deg, pitch {math.degrees(pitch):.0f} deg "
+            f"from the stance; limits yaw {math.degrees(self.yaw_range[0]):.0f}.."
+            f"{math.degrees(self.yaw_range[1]):.0f}, pitch "
+            f"{math.degrees(self.pitch_range[0]):.0f}.."
+            f"{math.degrees(self.pitch_range[1]):.0f} deg): aiming at the nearest "
+            f"reachable direction"
+        )
         a = heading + cy
         u = np.array([math.cos(a) * math.cos(cp), math.sin(a) * math.cos(cp), -math.sin(cp)])
         return head + dist * u
@@ -65,7 +75,7 @@ class GazeSmoother:
         uu, vv = u / nu, v / nv
         w = vv - cos * uu
         nw = np.linalg.norm(w)
-        if nw < 1e-12:                      # opposite directions: turn about z
+        if nw < 1e-12:  # opposite directions: turn about z
             w = np.array([-uu[1], uu[0], 0.0])
             nw = np.linalg.norm(w) or 1.0
         direction = math.cos(self.step) * uu + math.sin(self.step) * (w / nw)

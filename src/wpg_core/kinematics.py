@@ -92,10 +92,9 @@ def euler_zyx(R: np.ndarray) -> tuple[float, float, float]:
     From eq. 2.9: r31 = -sθ, r21/r11 = tan ψ, r32/r33 = tan φ. Works on stacks (..., 3, 3).
     """
     R = np.asarray(R, dtype=float)
-    if R.ndim == 2:                                   # scalar math: ~20x faster than numpy
+    if R.ndim == 2:  # scalar math: ~20x faster than numpy
         (r11, _, _), (r21, _, _), (r31, r32, r33) = R.tolist()
-        return (math.atan2(r21, r11), math.atan2(-r31, math.hypot(r11, r21)),
-                math.atan2(r32, r33))
+        return (math.atan2(r21, r11), math.atan2(-r31, math.hypot(r11, r21)), math.atan2(r32, r33))
     psi = np.arctan2(R[..., 1, 0], R[..., 0, 0])
     theta = np.arctan2(-R[..., 2, 0], np.hypot(R[..., 0, 0], R[..., 1, 0]))
     phi = np.arctan2(R[..., 2, 1], R[..., 2, 2])
@@ -107,10 +106,13 @@ def euler_zyx_matrix(psi: float, theta: float, phi: float) -> np.ndarray:
     cs, ss = math.cos(psi), math.sin(psi)
     ct, st = math.cos(theta), math.sin(theta)
     cf, sf = math.cos(phi), math.sin(phi)
-    return np.array([
-        [cs * ct, cs * st * sf - ss * cf, cs * st * cf + ss * sf],
-        [ss * ct, ss * st * sf + cs * cf, ss * st * cf - cs * sf],
-        [-st, ct * sf, ct * cf]])
+    return np.array(
+        [
+            [cs * ct, cs * st * sf - ss * cf, cs * st * cf + ss * sf],
+            [ss * ct, ss * st * sf + cs * cf, ss * st * cf - cs * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 def euler_rate_matrix(alpha) -> np.ndarray:
@@ -118,9 +120,13 @@ def euler_rate_matrix(alpha) -> np.ndarray:
     psi, theta, _ = alpha
     cs, ss, ct, st = math.cos(psi), math.sin(psi), math.cos(theta), math.sin(theta)
     # columns: Rz e_z = e_z, Rz Ry e_y = Rz e_y, Rz Ry Rx e_x = Rz Ry e_x
-    return np.array([[0.0, -ss, cs * ct],
-                     [0.0, cs, ss * ct],
-                     [1.0, 0.0, -st]])
+    return np.array(
+        [
+            [0.0, -ss, cs * ct],
+            [0.0, cs, ss * ct],
+            [1.0, 0.0, -st],
+        ]
+    )
 
 
 def _euler_rate_matrix_inverse(alpha, tol: float, what: str) -> np.ndarray:
@@ -131,16 +137,22 @@ def _euler_rate_matrix_inverse(alpha, tol: float, what: str) -> np.ndarray:
         raise SingularityError(
             f"{what}: Euler angle theta = {theta:.6f} rad ({math.degrees(theta):.4f} deg) is at "
             f"the z-y-x singularity (|cos theta| = {abs(ct):.3g} < {tol:g}); "
-            "B(alpha) of eq. 2.34 has no inverse")
+            "B(alpha) of eq. 2.34 has no inverse"
+        )
     cs, ss, tt = math.cos(psi), math.sin(psi), math.tan(theta)
-    return np.array([[cs * tt, ss * tt, 1.0],
-                     [-ss, cs, 0.0],
-                     [cs / ct, ss / ct, 0.0]])
+    return np.array(
+        [
+            [cs * tt, ss * tt, 1.0],
+            [-ss, cs, 0.0],
+            [cs / ct, ss / ct, 0.0],
+        ]
+    )
 
 
 # -- Jacobians (eq. 2.26-2.33) ------------------------------------------------------------
-def geometric_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray,
-                       frame: str | int) -> np.ndarray:
+def geometric_jacobian(
+    model: pin.Model, data: pin.Data, q: np.ndarray, frame: str | int
+) -> np.ndarray:
     """J_G = [J_v; J_ω] of ``frame`` (eq. 2.28), world axes, w.r.t. pinocchio's v: (6, nv).
 
     Also leaves the frame's placement in ``data.oMf``.
@@ -148,8 +160,9 @@ def geometric_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray,
     return _geometric(model, data, q, _frame_id(model, frame))[0]
 
 
-def _geometric(model: pin.Model, data: pin.Data, q: np.ndarray, fid: int
-               ) -> tuple[np.ndarray, np.ndarray]:
+def _geometric(
+    model: pin.Model, data: pin.Data, q: np.ndarray, fid: int
+) -> tuple[np.ndarray, np.ndarray]:
     """(J_G, R_c) of frame id ``fid``."""
     pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
     R_c = pin.updateFramePlacement(model, data, fid).rotation
@@ -162,8 +175,13 @@ def _to_analytical(J: np.ndarray, R_c: np.ndarray, tol: float, frame) -> np.ndar
     return J
 
 
-def analytical_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray, frame: str | int,
-                        tol: float = SINGULARITY_TOLERANCE) -> np.ndarray:
+def analytical_jacobian(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    frame: str | int,
+    tol: float = SINGULARITY_TOLERANCE,
+) -> np.ndarray:
     """J_A = diag(I, B(α_c)^-1) J_G (eq. 2.33), rows (ṗ; ψ̇, θ̇, φ̇), w.r.t. pinocchio's v.
 
     Raises SingularityError when the frame's |cos θ| < ``tol``.
@@ -177,10 +195,13 @@ def _base_rotation(q: np.ndarray) -> np.ndarray:
     x, y, z, w = q[3:7].tolist()
     n = x * x + y * y + z * z + w * w
     s = 2.0 / n
-    return np.array([
-        [1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
-        [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
-        [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)]])
+    return np.array(
+        [
+            [1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
+            [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
+            [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)],
+        ]
+    )
 
 
 def q_mm_from_configuration(q: np.ndarray) -> np.ndarray:
@@ -231,15 +252,20 @@ def _to_mobile_base(model: pin.Model, data: pin.Data, J: np.ndarray) -> np.ndarr
     return J
 
 
-def mobile_base_geometric_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray,
-                                   frame: str | int) -> np.ndarray:
+def mobile_base_geometric_jacobian(
+    model: pin.Model, data: pin.Data, q: np.ndarray, frame: str | int
+) -> np.ndarray:
     """mmJ_G (eq. 2.46): (ṗ_c, ω_c) in world axes w.r.t. q̇_mm = (ṗ_B, α̇_B, q̇): (6, 6 + n)."""
     return _to_mobile_base(model, data, geometric_jacobian(model, data, q, frame))
 
 
-def mobile_base_analytical_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray,
-                                    frame: str | int,
-                                    tol: float = SINGULARITY_TOLERANCE) -> np.ndarray:
+def mobile_base_analytical_jacobian(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    frame: str | int,
+    tol: float = SINGULARITY_TOLERANCE,
+) -> np.ndarray:
     """mmJ_A = diag(I, B(α_c)^-1) mmJ_G (eq. 2.47): (ṗ_c, α̇_c) w.r.t. q̇_mm, (6, 6 + n).
 
     Raises SingularityError when the frame's |cos θ| < ``tol``.
@@ -264,11 +290,13 @@ def mobile_base_com_jacobian(model: pin.Model, data: pin.Data, q: np.ndarray) ->
     return _to_mobile_base(model, data, com_jacobian(model, data, q))
 
 
-def momentum(model: pin.Model, data: pin.Data, q: np.ndarray,
-             v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def momentum(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(P, L): linear momentum (eq. 2.84) and angular momentum about the world origin
     (eq. 2.85-2.86), world axes. L = c × P + L_G (module docstring)."""
-    hg = pin.computeCentroidalMomentum(model, data, np.asarray(q, dtype=float),
-                                       np.asarray(v, dtype=float))
+    hg = pin.computeCentroidalMomentum(
+        model, data, np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    )
     P = hg.linear.copy()
-    return P, hg.angular + pin.skew(data.com[0]) @ P              # pin.skew: np.cross is slow
+    return P, hg.angular + pin.skew(data.com[0]) @ P  # pin.skew: np.cross is slow

@@ -29,8 +29,9 @@ def joint_limit_violations(nao: NaoModel, q: np.ndarray, tol: float = 1e-9) -> i
     return int(np.sum((joints < nao.lower - tol) | (joints > nao.upper + tol)))
 
 
-def joint_velocity_violations(nao: NaoModel, q: np.ndarray, sample_time: float,
-                              tol: float = 1e-9) -> int:
+def joint_velocity_violations(
+    nao: NaoModel, q: np.ndarray, sample_time: float, tol: float = 1e-9
+) -> int:
     """Number of (sample, joint) pairs whose finite-difference rate exceeds the limit."""
     rate = np.abs(np.diff(q[:, 7:], axis=0)) / sample_time
     return int(np.sum(rate > nao.velocity_limit + tol))
@@ -55,11 +56,18 @@ def summarize(result, nao: NaoModel) -> dict:
     times = result.times
     n = len(times)
     poses = frame_trajectories(nao, final.q, ("r_sole", "l_sole", "head"))
-    margin = np.array([
-        signed_distance_to_polygon(final.zmp_real[k], support_polygon(result.timeline, k, nao))
-        for k in range(n)])
-    gaze = np.array([gaze_error(poses["head"][k].rotation, poses["head"][k].translation,
-                                result.landmark) for k in range(n)])
+    margin = np.array(
+        [
+            signed_distance_to_polygon(final.zmp_real[k], support_polygon(result.timeline, k, nao))
+            for k in range(n)
+        ]
+    )
+    gaze = np.array(
+        [
+            gaze_error(poses["head"][k].rotation, poses["head"][k].translation, result.landmark)
+            for k in range(n)
+        ]
+    )
     placement = 0.0
     for k in range(n):
         seg_support = result.support[k]
@@ -67,19 +75,22 @@ def summarize(result, nao: NaoModel) -> dict:
             continue
         planned = result.feet[seg_support][k, :3]
         frame = "r_sole" if seg_support == "right" else "l_sole"
-        placement = max(placement, float(np.linalg.norm(
-            poses[frame][k].translation - planned)))
+        placement = max(placement, float(np.linalg.norm(poses[frame][k].translation - planned)))
     summary = {
         "samples": int(n),
         "sample_time": float(result.timeline.sample_time),
         "compute_time_s": float(result.compute_time),
         "zmp_error_stage1": error_stats(result.stages[0].zmp_real - result.zmp_pc),
-        "zmp_error_stage2": (error_stats(result.stages[1].zmp_real - result.zmp_pc)
-                             if len(result.stages) > 1 else None),
+        "zmp_error_stage2": (
+            error_stats(result.stages[1].zmp_real - result.zmp_pc)
+            if len(result.stages) > 1
+            else None
+        ),
         "support_margin_min": float(margin.min()),
         "joint_limit_violations": joint_limit_violations(nao, final.q),
         "joint_velocity_violations": joint_velocity_violations(
-            nao, final.q, result.timeline.sample_time),
+            nao, final.q, result.timeline.sample_time
+        ),
         "gaze_error_max_deg": float(np.rad2deg(gaze.max())),
         "foot_placement_error_max": placement,
         "ik_converged_fraction": float(np.mean(final.converged)),
@@ -88,6 +99,7 @@ def summarize(result, nao: NaoModel) -> dict:
         # wpg_core.pattern.generate), the multibody ZMP of the stage included
         "compute_time_per_sample_ms": {
             f"stage{i + 1}": 1e3 * s.compute_time / (s.solved or len(s.q))
-            for i, s in enumerate(result.stages)},
+            for i, s in enumerate(result.stages)
+        },
     }
     return summary

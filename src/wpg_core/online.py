@@ -32,7 +32,13 @@ import numpy as np
 
 from .config import PatternParams
 from .footsteps import Footstep, FootstepPlan
-from .preview import PreviewController, PreviewGains, preview_gains, preview_gains_from, rest_error_sum
+from .preview import (
+    PreviewController,
+    PreviewGains,
+    preview_gains,
+    preview_gains_from,
+    rest_error_sum,
+)
 from .swing import feet_trajectories
 from .zmp_reference import build_timeline, phase_kinds, support_sides, zmp_reference
 
@@ -48,10 +54,10 @@ class SampleTargets:
     """What the walk asks at one sample."""
 
     k: int
-    zmp_ref: np.ndarray            # (2,)
-    support: str                   # 'left' | 'right' (priority-2 foot)
-    phase: str                     # 'single' | 'double'
-    feet: dict[str, np.ndarray]    # side -> (4,) [x, y, z, yaw] sole target
+    zmp_ref: np.ndarray  # (2,)
+    support: str  # 'left' | 'right' (priority-2 foot)
+    phase: str  # 'single' | 'double'
+    feet: dict[str, np.ndarray]  # side -> (4,) [x, y, z, yaw] sole target
 
 
 @dataclass
@@ -64,7 +70,7 @@ class _Walk:
     feet: dict[str, np.ndarray]
 
     @property
-    def end(self) -> int:            # first sample after the walk
+    def end(self) -> int:  # first sample after the walk
         return self.start + len(self.zmp)
 
 
@@ -83,7 +89,7 @@ class WalkSchedule:
 
     def __init__(self, params: PatternParams, stance: dict[str, Footstep]):
         self.params = params
-        self.stance = dict(stance)        # where the robot stands when no walk is active
+        self.stance = dict(stance)  # where the robot stands when no walk is active
         self.walk: _Walk | None = None
 
     def _arrays(self, plan: FootstepPlan, start: int) -> _Walk:
@@ -103,25 +109,32 @@ class WalkSchedule:
         old = self.walk if self.walk is not None and self.walk.end > frontier else None
         if old is None:
             if start < frontier:
-                raise ScheduleError(f"plan starts at sample {start}, before the frontier "
-                                    f"{frontier} already computed")
+                raise ScheduleError(
+                    f"plan starts at sample {start}, before the frontier "
+                    f"{frontier} already computed"
+                )
             for side in SIDES:
                 if np.linalg.norm(plan.initial[side].position - self.stance[side].position) > 1e-6:
-                    raise ScheduleError(f"plan starts from a {side} sole at "
-                                        f"{plan.initial[side].position.round(4).tolist()}, the "
-                                        f"robot stands at "
-                                        f"{self.stance[side].position.round(4).tolist()}")
+                    raise ScheduleError(
+                        f"plan starts from a {side} sole at "
+                        f"{plan.initial[side].position.round(4).tolist()}, the "
+                        f"robot stands at "
+                        f"{self.stance[side].position.round(4).tolist()}"
+                    )
         else:
             if start != old.start:
-                raise ScheduleError(f"replan must keep the walk's start sample {old.start}, "
-                                    f"got {start}")
+                raise ScheduleError(
+                    f"replan must keep the walk's start sample {old.start}, got {start}"
+                )
             n = frontier - old.start
             if n > len(new.zmp) or not (
-                    np.allclose(new.zmp[:n], old.zmp[:n], atol=1e-12)
-                    and all(np.allclose(new.feet[s][:n], old.feet[s][:n], atol=1e-12)
-                            for s in SIDES)):
-                raise ScheduleError("replan changes samples already computed (it must keep the "
-                                    "walked footsteps and change only after the next boundary)")
+                np.allclose(new.zmp[:n], old.zmp[:n], atol=1e-12)
+                and all(np.allclose(new.feet[s][:n], old.feet[s][:n], atol=1e-12) for s in SIDES)
+            ):
+                raise ScheduleError(
+                    "replan changes samples already computed (it must keep the "
+                    "walked footsteps and change only after the next boundary)"
+                )
         if self.walk is not None and old is None:
             self.stance = self._final_stance(self.walk)
         self.walk = new
@@ -140,8 +153,9 @@ class WalkSchedule:
             final = self._final_stance(w)
             return _stance_sample(k, final, str(w.support[-1]))
         i = k - w.start
-        return SampleTargets(k, w.zmp[i], str(w.support[i]), str(w.phase[i]),
-                             {s: w.feet[s][i] for s in SIDES})
+        return SampleTargets(
+            k, w.zmp[i], str(w.support[i]), str(w.phase[i]), {s: w.feet[s][i] for s in SIDES}
+        )
 
     def zmp_window(self, k: int, n: int) -> np.ndarray:
         """(n, 2) ZMP reference of samples k ... k + n − 1 (the ``zmp_ref`` of :meth:`sample`,
@@ -150,10 +164,10 @@ class WalkSchedule:
         if w is None:
             return np.tile(_stance_mid(self.stance), (n, 1))
         out = np.empty((n, 2))
-        a = min(max(w.start - k, 0), n)               # samples before the walk
-        b = min(max(w.end - k, a), n)                 # ... and in it
+        a = min(max(w.start - k, 0), n)  # samples before the walk
+        b = min(max(w.end - k, a), n)  # ... and in it
         out[:a] = _stance_mid(self.stance)
-        out[a:b] = w.zmp[k + a - w.start:k + b - w.start]
+        out[a:b] = w.zmp[k + a - w.start : k + b - w.start]
         if b < n:
             out[b:] = _stance_mid(self._final_stance(w))
         return out
@@ -167,14 +181,14 @@ class Stage1Sample:
     """Targets of the first PIK at sample k, and the preview figures of that sample."""
 
     targets: SampleTargets
-    zmp_pc: np.ndarray       # (2,) cart-table ZMP C x(k)
-    com: np.ndarray          # (3,) CoM_1
+    zmp_pc: np.ndarray  # (2,) cart-table ZMP C x(k)
+    com: np.ndarray  # (3,) CoM_1
 
 
 @dataclass(frozen=True)
 class Stage2Sample:
     targets: SampleTargets
-    com: np.ndarray          # (3,) CoM_2 = CoM_1 + ΔCoM
+    com: np.ndarray  # (3,) CoM_2 = CoM_1 + ΔCoM
     com_reference: np.ndarray  # (3,) CoM_1
 
 
@@ -189,11 +203,10 @@ class OnlinePattern:
         self.horizon = params.preview.horizon
         state = np.zeros((3, 2))
         state[0] = self.schedule.sample(0).zmp_ref
-        self.stage1 = PreviewController(self.gains, state,
-                                        rest_error_sum(self.gains, state[0]))
-        self.stage2: PreviewController | None = None   # made at rest on the first Δp
-        self.k1 = 0                       # next stage-1 sample
-        self.k2 = 0                       # next stage-2 sample
+        self.stage1 = PreviewController(self.gains, state, rest_error_sum(self.gains, state[0]))
+        self.stage2: PreviewController | None = None  # made at rest on the first Δp
+        self.k1 = 0  # next stage-1 sample
+        self.k2 = 0  # next stage-2 sample
         self._stage1: dict[int, Stage1Sample] = {}
         self._zmp_real1: dict[int, np.ndarray] = {}
 
@@ -250,9 +263,15 @@ def correction_gains(params: PatternParams, gravity: float) -> PreviewGains:
     z_c (1 + κ), κ = ``preview.correction_inertia`` (the CoM correction's share of centroidal
     angular momentum, eq. 2.120; params/pattern.yaml, pinned in test_pattern.py)."""
     p = params.preview
-    return preview_gains(params.sample_time,
-                         (params.com_height - params.zmp_height) * (1.0 + p.correction_inertia),
-                         gravity, p.q_e, p.q_x, p.r_correction, p.horizon)
+    return preview_gains(
+        params.sample_time,
+        (params.com_height - params.zmp_height) * (1.0 + p.correction_inertia),
+        gravity,
+        p.q_e,
+        p.q_x,
+        p.r_correction,
+        p.horizon,
+    )
 
 
 def rest_controller(gains, zmp) -> PreviewController:

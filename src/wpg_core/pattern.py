@@ -5,7 +5,7 @@
     feet swing, head gaze ────────┼──────────────────────────┘                      │
                                   ▼                                                  ▼
               Δp = ZMP_pc − ZMP_real1 ──► preview control #2 ──► ΔCoM ──► CoM_2 = CoM_1 + ΔCoM
-                                                                          └─► PIK #2 ──► q_2 ──► ZMP_real2
+                                                                      └─► PIK #2 ─► q_2 ─► ZMP_real2
 
 Stage 1 makes the cart-table model's ZMP (``ZMP_pc``) follow ``ZMP_ref``; the multibody ZMP of
 the resulting joint motion (eqs. 2.120–2.121) differs from it because the real robot is not one
@@ -33,8 +33,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -48,11 +48,10 @@ from .online import correction_gains
 from .preview import PreviewGains, preview_batch, preview_gains_from, rest_error_sum
 from .swing import feet_trajectories
 from .zmp_estimation import multibody_zmp_trajectory
-from .zmp_reference import (Timeline, build_timeline, phase_kinds, support_sides,
-                            zmp_reference)
+from .zmp_reference import Timeline, build_timeline, phase_kinds, support_sides, zmp_reference
 
 SIDES = ("right", "left")
-FIXED_POINT = 1.0e-12     # a standing sample that moves no coordinate by more is the still stance
+FIXED_POINT = 1.0e-12  # a standing sample that moves no coordinate by more is the still stance
 
 #: progress(stage_label, done, total)
 Progress = Callable[[str, int, int], None]
@@ -62,14 +61,14 @@ Progress = Callable[[str, int, int], None]
 class StageResult:
     """One pass of PIK over the whole walk."""
 
-    com: np.ndarray            # (K, 3) CoM targets given to the PIK
-    q: np.ndarray              # (K, nq) joint motion
-    zmp_real: np.ndarray       # (K, 2) multibody ZMP of q (eqs. 2.120–2.121)
-    iterations: np.ndarray     # (K,) PIK iterations per sample
-    converged: np.ndarray      # (K,) bool
-    compute_time: float        # s, PIK + multibody ZMP
-    solved: int = 0            # PIK samples solved (the stage's samples plus its run-up and
-                               # run-out, see generate); 0 = unknown (then len(q))
+    com: np.ndarray  # (K, 3) CoM targets given to the PIK
+    q: np.ndarray  # (K, nq) joint motion
+    zmp_real: np.ndarray  # (K, 2) multibody ZMP of q (eqs. 2.120–2.121)
+    iterations: np.ndarray  # (K,) PIK iterations per sample
+    converged: np.ndarray  # (K,) bool
+    compute_time: float  # s, PIK + multibody ZMP
+    solved: int = 0  # PIK samples solved (the stage's samples plus its run-up and
+    # run-out, see generate); 0 = unknown (then len(q))
 
 
 @dataclass
@@ -78,12 +77,12 @@ class WalkResult:
 
     timeline: Timeline
     landmark: np.ndarray
-    times: np.ndarray                      # (K,)
-    zmp_ref: np.ndarray                    # (K, 2) ZMP_ref
-    zmp_pc: np.ndarray                     # (K, 2) ZMP of the cart-table model, stage 1
-    feet: dict[str, np.ndarray]            # side -> (K, 4) [x, y, z, yaw] sole targets
-    support: np.ndarray                    # (K,) support side given to the PIK
-    phase: np.ndarray                      # (K,) 'single' | 'double'
+    times: np.ndarray  # (K,)
+    zmp_ref: np.ndarray  # (K, 2) ZMP_ref
+    zmp_pc: np.ndarray  # (K, 2) ZMP of the cart-table model, stage 1
+    feet: dict[str, np.ndarray]  # side -> (K, 4) [x, y, z, yaw] sole targets
+    support: np.ndarray  # (K,) support side given to the PIK
+    phase: np.ndarray  # (K,) 'single' | 'double'
     stages: list[StageResult] = field(default_factory=list)
     compute_time: float = 0.0
 
@@ -119,13 +118,17 @@ class PikStream:
             hit = self._soles[side] = (key, sole_pose(row))
         return hit[1]
 
-    def solve(self, com: np.ndarray, support: str, feet: dict[str, np.ndarray],
-              landmark: np.ndarray):
+    def solve(
+        self, com: np.ndarray, support: str, feet: dict[str, np.ndarray], landmark: np.ndarray
+    ):
         head = self.ik.stack.frame_translation(self.q, self._head)
         yaw, pitch = gaze_angles(head, landmark)
-        targets = IKTargets(com=np.asarray(com, dtype=float), support_side=support,
-                            feet={side: self._sole(side, feet[side]) for side in SIDES},
-                            gaze=(float(yaw), float(pitch)))
+        targets = IKTargets(
+            com=np.asarray(com, dtype=float),
+            support_side=support,
+            feet={side: self._sole(side, feet[side]) for side in SIDES},
+            gaze=(float(yaw), float(pitch)),
+        )
         res = self.ik.solve(self.q, targets, steps=self.ik.params.sample_iterations)
         self.q_before = self.q
         self.q = res.q
@@ -141,9 +144,14 @@ def walk_zmp(nao: NaoModel, qs: np.ndarray, sample_time: float, p_z: float) -> n
     return multibody_zmp_trajectory(nao.model, data, padded, sample_time, p_z)[1:-1]
 
 
-def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
-                        feet: dict[str, np.ndarray], landmark, max_samples: int = 1000
-                        ) -> np.ndarray:
+def start_configuration(
+    nao: NaoModel,
+    ik: PrioritizedIK,
+    params: PatternParams,
+    feet: dict[str, np.ndarray],
+    landmark,
+    max_samples: int = 1000,
+) -> np.ndarray:
     """The still stance a walk starts from: :func:`initial_configuration` on the soles ``feet``
     (side -> [x, y, z, yaw]), then standing PIK samples (CoM above the soles' midpoint, gaze at
     ``landmark``) until one needs no iteration, i.e. a fixed point of :class:`PikStream`.
@@ -155,8 +163,9 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
     soles = {s: sole_pose(np.asarray(feet[s], dtype=float)) for s in SIDES}
     q0 = initial_configuration(nao, params.com_height, soles, params=params.ik)
     ik.set_posture(q0)
-    mid = 0.5 * (np.asarray(feet["left"], dtype=float)[:2] + np.asarray(feet["right"],
-                                                                         dtype=float)[:2])
+    mid = 0.5 * (
+        np.asarray(feet["left"], dtype=float)[:2] + np.asarray(feet["right"], dtype=float)[:2]
+    )
     com = np.array([mid[0], mid[1], params.com_height])
     # The fixed point (every task met, the posture error orthogonal to the tasks' null space)
     # depends neither on posture_gain nor on the levels' damping, only the rate does: a first
@@ -167,9 +176,12 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
     # It also drops the joint-velocity bound: the settling is offline (the robot is put in the
     # result before it walks), and with the bound most of its samples left the one-pass QP for
     # the full cascade (~1 ms each, ~0.25 s per walk); the fixed point does not depend on it.
-    fast = PrioritizedIK(nao, dataclasses.replace(params.ik, posture_gain=1.0, velocity_dt=0.0,
-                                                  adaptive_damping=False),
-                         solver=ik.solver_name, posture=q0)
+    fast = PrioritizedIK(
+        nao,
+        dataclasses.replace(params.ik, posture_gain=1.0, velocity_dt=0.0, adaptive_damping=False),
+        solver=ik.solver_name,
+        posture=q0,
+    )
     q = q0
     for stage_ik in (fast, ik):
         stream = PikStream(nao, stage_ik, q)
@@ -178,14 +190,12 @@ def start_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams,
             if res.iterations == 0 or np.abs(stream.q - stream.q_before).max() <= FIXED_POINT:
                 break
         else:
-            raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK "
-                               "samples")
+            raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK samples")
         q = stream.q
     return q
 
 
-def standing_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams
-                           ) -> np.ndarray:
+def standing_configuration(nao: NaoModel, ik: PrioritizedIK, params: PatternParams) -> np.ndarray:
     """:func:`start_configuration` on the interface's initial stance, gaze at the default
     landmark (``params.landmark``): where the node suite's robot and both PIK stages start."""
     stance = initial_stance()
@@ -209,8 +219,17 @@ class PatternGenerator:
         validate_plan(plan, self.nao, self.params.com_height)
         return plan
 
-    def _pik_stage(self, label: str, ik: PrioritizedIK, com_xy: np.ndarray, feet, support,
-                   landmark, q_start, progress: Progress | None) -> StageResult:
+    def _pik_stage(
+        self,
+        label: str,
+        ik: PrioritizedIK,
+        com_xy: np.ndarray,
+        feet,
+        support,
+        landmark,
+        q_start,
+        progress: Progress | None,
+    ) -> StageResult:
         """PIK over every sample, each warm-started from the previous one (Fig. 3.5)."""
         n = len(com_xy)
         com = np.column_stack([com_xy, np.full(n, self.params.com_height)])
@@ -226,12 +245,19 @@ class PatternGenerator:
             if progress is not None and (k % step == 0 or k == n - 1):
                 progress(label, k + 1, n)
         zmp_real = walk_zmp(self.nao, qs, self.params.sample_time, self.params.zmp_height)
-        return StageResult(com=com, q=qs, zmp_real=zmp_real, iterations=iterations,
-                           converged=converged, compute_time=time.perf_counter() - t0,
-                           solved=n)
+        return StageResult(
+            com=com,
+            q=qs,
+            zmp_real=zmp_real,
+            iterations=iterations,
+            converged=converged,
+            compute_time=time.perf_counter() - t0,
+            solved=n,
+        )
 
-    def generate(self, table: FootstepTable, landmark=None, stages: int = 2,
-                 progress: Progress | None = None) -> WalkResult:
+    def generate(
+        self, table: FootstepTable, landmark=None, stages: int = 2, progress: Progress | None = None
+    ) -> WalkResult:
         """Run the whole generator on a footstep table (already validated or not)."""
         if stages not in (1, 2):
             raise ValueError(f"stages must be 1 or 2, got {stages!r}")
@@ -245,8 +271,7 @@ class PatternGenerator:
         zmp_ref = zmp_reference(timeline)
         times = timeline.times()
         support = support_sides(timeline)
-        feet = feet_trajectories(timeline, p.swing.elevation_ratio * p.com_height,
-                                 p.swing.profile)
+        feet = feet_trajectories(timeline, p.swing.elevation_ratio * p.com_height, p.swing.profile)
 
         # Stage 1: preview control of the cart-table model from rest at the first ZMP sample.
         # The robot keeps standing after the walk: stage 1 and its PIK run E = N_L + 1 samples
@@ -254,25 +279,30 @@ class PatternGenerator:
         # see that standing motion, exactly as online (wpg_core.online), not a padded copy.
         n, extra = len(zmp_ref), self.gains.horizon + 1
         zmp_ext = np.vstack([zmp_ref, np.repeat(zmp_ref[-1:], extra, axis=0)])
-        feet_ext = {s: np.vstack([feet[s], np.repeat(feet[s][-1:], extra, axis=0)])
-                    for s in SIDES}
+        feet_ext = {s: np.vstack([feet[s], np.repeat(feet[s][-1:], extra, axis=0)]) for s in SIDES}
         support_ext = np.concatenate([support, np.repeat(support[-1:], extra)])
         state0 = np.zeros((3, 2))
         state0[0] = zmp_ref[0]
-        first = preview_batch(self.gains, zmp_ext, state0,
-                              rest_error_sum(self.gains, zmp_ref[0]))
+        first = preview_batch(self.gains, zmp_ext, state0, rest_error_sum(self.gains, zmp_ref[0]))
 
         qp_solves = getattr(self.ik.solver, "qp_solves", 0)
-        q0 = start_configuration(self.nao, self.ik, p, {s: feet[s][0] for s in SIDES},
-                                 landmark)
+        q0 = start_configuration(self.nao, self.ik, p, {s: feet[s][0] for s in SIDES}, landmark)
         # the settling solved no QP: it used no solver state, so a fresh PIK settles to the
         # same stance bit for bit (stage 2 below reuses it)
         stance_is_stateless = getattr(self.ik.solver, "qp_solves", 0) == qp_solves
-        result = WalkResult(timeline=timeline, landmark=landmark, times=times, zmp_ref=zmp_ref,
-                            zmp_pc=first.zmp[:n], feet=feet, support=support,
-                            phase=phase_kinds(timeline))
-        s1 = self._pik_stage("stage 1", self.ik, first.com, feet_ext, support_ext, landmark, q0,
-                             progress)
+        result = WalkResult(
+            timeline=timeline,
+            landmark=landmark,
+            times=times,
+            zmp_ref=zmp_ref,
+            zmp_pc=first.zmp[:n],
+            feet=feet,
+            support=support,
+            phase=phase_kinds(timeline),
+        )
+        s1 = self._pik_stage(
+            "stage 1", self.ik, first.com, feet_ext, support_ext, landmark, q0, progress
+        )
         if stages == 2:
             # Stage 2: preview control of the ZMP deviation (Fig. 3.6). The robot stood still
             # before sample 0: stage 2 starts N_L samples earlier, at rest on the still
@@ -283,10 +313,13 @@ class PatternGenerator:
             h = self.gains.horizon
             rest = np.zeros((3, 2))
             rest[0] = delta[0]
-            correction = preview_batch(self.gains2,
-                                       np.vstack([np.repeat(delta[:1], h, axis=0), delta]),
-                                       rest, rest_error_sum(self.gains2, delta[0]))
-            correction_com = correction.com[h:h + n + 1]
+            correction = preview_batch(
+                self.gains2,
+                np.vstack([np.repeat(delta[:1], h, axis=0), delta]),
+                rest,
+                rest_error_sum(self.gains2, delta[0]),
+            )
+            correction_com = correction.com[h : h + n + 1]
         result.stages.append(_truncate(s1, n))
 
         if stages == 2:
@@ -295,12 +328,13 @@ class PatternGenerator:
             # two pik_solver nodes do) and not from where stage 1 left it
             ik2 = PrioritizedIK(self.nao, p.ik, solver=self.ik.solver_name)
             if stance_is_stateless:
-                assert self.ik.stack.q_ref is not None   # set by start_configuration
+                assert self.ik.stack.q_ref is not None  # set by start_configuration
                 ik2.set_posture(self.ik.stack.q_ref)
                 q0_2 = q0
             else:
-                q0_2 = start_configuration(self.nao, ik2, p, {s: feet[s][0] for s in SIDES},
-                                           landmark)
+                q0_2 = start_configuration(
+                    self.nao, ik2, p, {s: feet[s][0] for s in SIDES}, landmark
+                )
             # The stage-2 CoM already moves (by < 1 mm) during the N_L samples before sample 0,
             # where stage 2 previews the walk's first corrections: the PIK tracks it there too,
             # standing on the first soles (support 'right', as wpg_core.online stands), exactly
@@ -309,13 +343,23 @@ class PatternGenerator:
             # It also runs one sample past the end (the robot keeps standing, as online), so
             # that the central difference of ZMP_real2 at the last sample sees the real next
             # configuration, not a padded copy (which would fake a stop: up to 12 mm).
-            feet_pre = {s: np.vstack([np.repeat(feet[s][:1], h, axis=0), feet_ext[s][:n + 1]])
-                        for s in SIDES}
-            support_pre = np.concatenate([np.repeat(np.array(["right"], dtype=support.dtype),
-                                                    h), support_ext[:n + 1]])
-            s2 = self._pik_stage("stage 2", ik2,
-                                 np.vstack([pre_com, first.com[:n + 1] + correction_com]),
-                                 feet_pre, support_pre, landmark, q0_2, progress)
+            feet_pre = {
+                s: np.vstack([np.repeat(feet[s][:1], h, axis=0), feet_ext[s][: n + 1]])
+                for s in SIDES
+            }
+            support_pre = np.concatenate(
+                [np.repeat(np.array(["right"], dtype=support.dtype), h), support_ext[: n + 1]]
+            )
+            s2 = self._pik_stage(
+                "stage 2",
+                ik2,
+                np.vstack([pre_com, first.com[: n + 1] + correction_com]),
+                feet_pre,
+                support_pre,
+                landmark,
+                q0_2,
+                progress,
+            )
             s2 = _truncate(_drop_first(s2, h), n)
             result.stages.append(s2)
         result.compute_time = time.perf_counter() - t_start
@@ -324,15 +368,27 @@ class PatternGenerator:
 
 def _truncate(stage: StageResult, n: int) -> StageResult:
     """The first n samples of a stage (stage 1 runs past the walk's end, see generate)."""
-    return StageResult(com=stage.com[:n], q=stage.q[:n], zmp_real=stage.zmp_real[:n],
-                       iterations=stage.iterations[:n], converged=stage.converged[:n],
-                       compute_time=stage.compute_time, solved=stage.solved)
+    return StageResult(
+        com=stage.com[:n],
+        q=stage.q[:n],
+        zmp_real=stage.zmp_real[:n],
+        iterations=stage.iterations[:n],
+        converged=stage.converged[:n],
+        compute_time=stage.compute_time,
+        solved=stage.solved,
+    )
 
 
 def _drop_first(stage: StageResult, h: int) -> StageResult:
     """A stage without its first h samples. Its multibody ZMP is the stage's own from sample h
     on: eqs. 2.120-2.121 at sample k use q(k-1), q(k), q(k+1) only (central differences), so
     sample h keeps the last dropped sample as q(-1) (the motion really was there)."""
-    return StageResult(com=stage.com[h:], q=stage.q[h:], zmp_real=stage.zmp_real[h:],
-                       iterations=stage.iterations[h:], converged=stage.converged[h:],
-                       compute_time=stage.compute_time, solved=stage.solved)
+    return StageResult(
+        com=stage.com[h:],
+        q=stage.q[h:],
+        zmp_real=stage.zmp_real[h:],
+        iterations=stage.iterations[h:],
+        converged=stage.converged[h:],
+        compute_time=stage.compute_time,
+        solved=stage.solved,
+    )

@@ -50,7 +50,6 @@ from functools import cached_property
 import numpy as np
 import scipy.linalg
 
-
 #: Samples per block of the closed-loop scan (see _closed_loop).
 SCAN_BLOCK = 40
 
@@ -59,16 +58,16 @@ SCAN_BLOCK = 40
 class PreviewGains:
     """Discretised cart-table model and preview gains (eqs. 2.136, 2.139–2.141)."""
 
-    A: np.ndarray          # (3, 3)
-    B: np.ndarray          # (3,)
-    C: np.ndarray          # (3,)
+    A: np.ndarray  # (3, 3)
+    B: np.ndarray  # (3,)
+    C: np.ndarray  # (3,)
     G_I: float
-    G_x: np.ndarray        # (3,)
-    G_d: np.ndarray        # (N_L,), G_d[j − 1] = G_d(j)
+    G_x: np.ndarray  # (3,)
+    G_d: np.ndarray  # (N_L,), G_d[j − 1] = G_d(j)
     sample_time: float
     com_height: float
     gravity: float
-    K: np.ndarray | None = None    # (4, 4) K̃ of eq. 2.145
+    K: np.ndarray | None = None  # (4, 4) K̃ of eq. 2.145
 
     @property
     def horizon(self) -> int:
@@ -104,22 +103,34 @@ class PreviewGains:
         return pw[1:].reshape(4 * m, 4), toeplitz
 
 
-def cart_table(sample_time: float, com_height: float, gravity: float
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cart_table(
+    sample_time: float, com_height: float, gravity: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A (3, 3), B (3,), C (3,) of eq. 2.136."""
     T = float(sample_time)
-    A = np.array([[1.0, T, T * T / 2.0],
-                  [0.0, 1.0, T],
-                  [0.0, 0.0, 1.0]])
+    A = np.array(
+        [
+            [1.0, T, T * T / 2.0],
+            [0.0, 1.0, T],
+            [0.0, 0.0, 1.0],
+        ]
+    )
     # seed eq. 2.136 prints B = (T^3/3, T^2/2, T): with a jerk u held constant over [kT, (k+1)T]
     # the position gains ∫∫∫ u = u T^3/6 (the first entry of ∫_0^T e^{A_c s} b ds), so T^3/6.
-    B = np.array([T ** 3 / 6.0, T * T / 2.0, T])
+    B = np.array([T**3 / 6.0, T * T / 2.0, T])
     C = np.array([1.0, 0.0, -com_height / gravity])
     return A, B, C
 
 
-def preview_gains(sample_time: float, com_height: float, gravity: float, q_e: float,
-                  q_x: float | np.ndarray, r: float, horizon: int) -> PreviewGains:
+def preview_gains(
+    sample_time: float,
+    com_height: float,
+    gravity: float,
+    q_e: float,
+    q_x: float | np.ndarray,
+    r: float,
+    horizon: int,
+) -> PreviewGains:
     """Gains of eqs. 2.139–2.145 for N_L = ``horizon`` previewed samples.
 
     ``q_x``: a scalar (Q_x = q_x I₃) or a 3×3 matrix. G_I and G_x do not depend on N_L.
@@ -133,48 +144,66 @@ def preview_gains(sample_time: float, com_height: float, gravity: float, q_e: fl
     A, B, C = cart_table(sample_time, com_height, gravity)
     Qx = np.asarray(q_x, dtype=float) * (np.eye(3) if np.ndim(q_x) == 0 else 1.0)
     # eq. 2.142
-    B_t = np.concatenate([[C @ B], B])[:, None]                    # (4, 1)
-    I_t = np.array([1.0, 0.0, 0.0, 0.0])[:, None]                  # (4, 1)
-    F_t = np.vstack([C @ A, A])                                    # (4, 3)
-    A_t = np.hstack([I_t, F_t])                                    # (4, 4)
-    Q_t = scipy.linalg.block_diag([[q_e]], Qx)                     # (4, 4)
+    B_t = np.concatenate([[C @ B], B])[:, None]  # (4, 1)
+    I_t = np.array([1.0, 0.0, 0.0, 0.0])[:, None]  # (4, 1)
+    F_t = np.vstack([C @ A, A])  # (4, 3)
+    A_t = np.hstack([I_t, F_t])  # (4, 4)
+    Q_t = scipy.linalg.block_diag([[q_e]], Qx)  # (4, 4)
     R = np.array([[float(r)]])
     # eq. 2.145 (scipy: AᵀXA − X − AᵀXB (R + BᵀXB)⁻¹ BᵀXA + Q = 0, the same equation)
     K = scipy.linalg.solve_discrete_are(A_t, B_t, Q_t, R)
     K = 0.5 * (K + K.T)
-    M = float(R[0, 0] + (B_t.T @ K @ B_t)[0, 0])                   # R + B̃ᵀK̃B̃
-    G_I = float((B_t.T @ K @ I_t)[0, 0]) / M                       # eq. 2.139
-    G_x = (B_t.T @ K @ F_t).ravel() / M                            # eq. 2.140
+    M = float(R[0, 0] + (B_t.T @ K @ B_t)[0, 0])  # R + B̃ᵀK̃B̃
+    G_I = float((B_t.T @ K @ I_t)[0, 0]) / M  # eq. 2.139
+    G_x = (B_t.T @ K @ F_t).ravel() / M  # eq. 2.140
     # eq. 2.144 prints Ã_c = Ã − B [...]⁻¹ B̃ᵀK̃Ã: it must be B̃ (4×1), B (3×1) does not conform.
     A_c = A_t - B_t @ (B_t.T @ K @ A_t) / M
     G_d = np.empty(int(horizon))
-    G_d[0] = -G_I                                                  # eq. 2.141 (prints "−G_l")
-    X = -A_c.T @ K @ I_t                                           # eq. 2.143, X̃(1)
+    G_d[0] = -G_I  # eq. 2.141 (prints "−G_l")
+    X = -A_c.T @ K @ I_t  # eq. 2.143, X̃(1)
     for l in range(2, int(horizon) + 1):
-        G_d[l - 1] = float((B_t.T @ X)[0, 0]) / M                      # eq. 2.141
-        X = A_c.T @ X                                              # eq. 2.143
-    return PreviewGains(A=A, B=B, C=C, G_I=G_I, G_x=G_x, G_d=G_d,
-                        sample_time=float(sample_time), com_height=float(com_height),
-                        gravity=float(gravity), K=K)
+        G_d[l - 1] = float((B_t.T @ X)[0, 0]) / M  # eq. 2.141
+        X = A_c.T @ X  # eq. 2.143
+    return PreviewGains(
+        A=A,
+        B=B,
+        C=C,
+        G_I=G_I,
+        G_x=G_x,
+        G_d=G_d,
+        sample_time=float(sample_time),
+        com_height=float(com_height),
+        gravity=float(gravity),
+        K=K,
+    )
 
 
 def preview_gains_from(params, gravity: float) -> PreviewGains:
     """:func:`preview_gains` for a PatternParams: z_c above the ZMP plane is
     com_height − zmp_height (eq. 2.132 measures heights from the ZMP's plane; p_z = 0 in ch. 4)."""
     p = params.preview
-    return preview_gains(params.sample_time, params.com_height - params.zmp_height, gravity,
-                         p.q_e, p.q_x, p.r, p.horizon)
+    return preview_gains(
+        params.sample_time,
+        params.com_height - params.zmp_height,
+        gravity,
+        p.q_e,
+        p.q_x,
+        p.r,
+        p.horizon,
+    )
 
 
 def _feedforward(gains: PreviewGains, future: np.ndarray) -> np.ndarray:
     """f(k) = Σ_{j=1}^{N_L} G_d(j) p_ref(k+j) for k = 0 … K−1 (the preview term of eq. 2.138),
     from ``future`` (K + N_L − 1, 2), row i = p_ref(i + 1) -> (K, 2). A correlation per axis."""
-    return np.column_stack([np.correlate(future[:, c], gains.G_d, mode="valid")
-                            for c in range(future.shape[1])])
+    return np.column_stack(
+        [np.correlate(future[:, c], gains.G_d, mode="valid") for c in range(future.shape[1])]
+    )
 
 
-def _closed_loop(gains: PreviewGains, z0: np.ndarray, p_now: np.ndarray, f: np.ndarray
-                 ) -> np.ndarray:
+def _closed_loop(
+    gains: PreviewGains, z0: np.ndarray, p_now: np.ndarray, f: np.ndarray
+) -> np.ndarray:
     """The one kernel of eq. 2.138 + 2.136: z(k+1) = Φ z(k) + Γ_p p_ref(k) + Γ_f f(k).
 
     z0 (4, 2) = (x(k0), σ(k0)); p_now (K, 2) = p_ref(k0 + i); f (K, 2) feed-forward.
@@ -192,9 +221,10 @@ def _closed_loop(gains: PreviewGains, z0: np.ndarray, p_now: np.ndarray, f: np.n
     out[0] = z = z0
     for s in range(0, K, m):
         n = min(m, K - s)
-        block = (powers[:4 * n] @ z
-                 + toeplitz[:4 * n, :4 * n] @ drive[s:s + n].reshape(4 * n, 2))
-        out[s + 1:s + n + 1] = block.reshape(n, 4, 2)
+        block = powers[: 4 * n] @ z + toeplitz[: 4 * n, : 4 * n] @ drive[s : s + n].reshape(
+            4 * n, 2
+        )
+        out[s + 1 : s + n + 1] = block.reshape(n, 4, 2)
         z = out[s + n]
     return out
 
@@ -202,8 +232,9 @@ def _closed_loop(gains: PreviewGains, z0: np.ndarray, p_now: np.ndarray, f: np.n
 def _check_state(state0) -> np.ndarray:
     x0 = np.array(state0, dtype=float)
     if x0.shape != (3, 2) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"state0 must be a finite (3, 2) array [pos, vel, acc] x [x, y], "
-                         f"got shape {x0.shape}")
+        raise ValueError(
+            f"state0 must be a finite (3, 2) array [pos, vel, acc] x [x, y], got shape {x0.shape}"
+        )
     return x0
 
 
@@ -257,8 +288,9 @@ class PreviewController:
     def _window(self, zmp_window) -> np.ndarray:
         w = np.asarray(zmp_window, dtype=float)
         if w.shape != (self.gains.horizon + 1, 2):
-            raise ValueError(f"zmp_window must be (N_L + 1, 2) = ({self.gains.horizon + 1}, 2), "
-                             f"got {w.shape}")
+            raise ValueError(
+                f"zmp_window must be (N_L + 1, 2) = ({self.gains.horizon + 1}, 2), got {w.shape}"
+            )
         return w
 
 
@@ -266,10 +298,10 @@ class PreviewController:
 class PreviewResult:
     """Row k: the cart-table state x(k) at t = kT and its ZMP C x(k)."""
 
-    com: np.ndarray               # (K, 2)
-    com_velocity: np.ndarray      # (K, 2)
+    com: np.ndarray  # (K, 2)
+    com_velocity: np.ndarray  # (K, 2)
     com_acceleration: np.ndarray  # (K, 2)
-    zmp: np.ndarray               # (K, 2)
+    zmp: np.ndarray  # (K, 2)
 
 
 def preview_batch(gains: PreviewGains, zmp_ref, state0, error_sum=None) -> PreviewResult:
@@ -281,13 +313,17 @@ def preview_batch(gains: PreviewGains, zmp_ref, state0, error_sum=None) -> Previ
         raise ValueError(f"zmp_ref must be a finite (K, 2) array, got shape {p.shape}")
     n_l, K = gains.horizon, len(p)
     padded = np.vstack([p, np.repeat(p[-1:], n_l, axis=0)])
-    f = _feedforward(gains, padded[1:K + n_l])        # f(k), k = 0 … K−1
+    f = _feedforward(gains, padded[1 : K + n_l])  # f(k), k = 0 … K−1
     z0 = np.zeros((4, 2))
     z0[:3] = _check_state(state0)
     if error_sum is not None:
         z0[3] = np.asarray(error_sum, dtype=float)
     # only x(0) … x(K−1) are returned: the last sample needs no control
-    z = _closed_loop(gains, z0, p[:K - 1], f[:K - 1])
+    z = _closed_loop(gains, z0, p[: K - 1], f[: K - 1])
     x = z[:, :3]
-    return PreviewResult(com=x[:, 0].copy(), com_velocity=x[:, 1].copy(),
-                         com_acceleration=x[:, 2].copy(), zmp=np.einsum("j,kjc->kc", gains.C, x))
+    return PreviewResult(
+        com=x[:, 0].copy(),
+        com_velocity=x[:, 1].copy(),
+        com_acceleration=x[:, 2].copy(),
+        zmp=np.einsum("j,kjc->kc", gains.C, x),
+    )

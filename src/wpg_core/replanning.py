@@ -24,10 +24,10 @@ class PlannerState:
         self.pattern, self.nao, self.limits, self.margin = pattern, nao, limits, int(margin)
         self.stance = initial_stance()
         self.plan: FootstepPlan | None = None
-        self.start: int | None = None     # absolute sample of the plan's start
-        self.end: int | None = None       # first sample after it
-        self.boundaries: list[int] = []   # sample at the end of each step's single support
-        self.plan_id = 0                  # bumped by every commit
+        self.start: int | None = None  # absolute sample of the plan's start
+        self.end: int | None = None  # first sample after it
+        self.boundaries: list[int] = []  # sample at the end of each step's single support
+        self.plan_id = 0  # bumped by every commit
 
     def _idle(self, frontier: int) -> bool:
         if self.plan is not None and self.end is not None and self.end <= frontier:
@@ -41,18 +41,25 @@ class PlannerState:
         """Where a new plan would start: a :class:`Cut` (``lead`` extra samples of margin, e.g.
         for a slow search), or None if it must wait (the walk's last single support began)."""
         if self._idle(frontier):
-            return Cut(dict(self.stance), None, [], frontier + self.margin + lead, None,
-                       self.plan_id)
-        assert self.plan is not None and self.start is not None      # not idle: walking
-        for n, boundary in enumerate(self.boundaries, start=1):   # keep steps 1..n: p_0 .. p_n
+            return Cut(
+                dict(self.stance), None, [], frontier + self.margin + lead, None, self.plan_id
+            )
+        assert self.plan is not None and self.start is not None  # not idle: walking
+        for n, boundary in enumerate(self.boundaries, start=1):  # keep steps 1..n: p_0 .. p_n
             if boundary >= frontier + self.margin + lead:
-                soles = self.plan.soles()[:n + 1]
+                soles = self.plan.soles()[: n + 1]
                 stance = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
-                return Cut(stance, other(soles[-1].side), self.plan.steps[:n], self.start,
-                           boundary, self.plan_id)
+                return Cut(
+                    stance,
+                    other(soles[-1].side),
+                    self.plan.steps[:n],
+                    self.start,
+                    boundary,
+                    self.plan_id,
+                )
         return None
 
-    def still_valid(self, cut: "Cut", frontier: int) -> bool:
+    def still_valid(self, cut: Cut, frontier: int) -> bool:
         """The plan has not changed since ``cut`` and its boundary is still ahead."""
         if cut.plan_id != self.plan_id:
             return False
@@ -60,7 +67,7 @@ class PlannerState:
             return self._idle(frontier) and cut.start >= frontier + self.margin
         return cut.boundary >= frontier + self.margin
 
-    def commit(self, cut: "Cut", steps):
+    def commit(self, cut: Cut, steps):
         """The plan of ``cut`` + ``steps`` (validated): ``(plan, start)`` to publish, or
         ``"at_goal"`` when standing and there is nothing to walk."""
         if cut.boundary is None and not steps:
@@ -68,15 +75,18 @@ class PlannerState:
         if cut.boundary is None:
             initial = dict(self.stance)
         else:
-            assert self.plan is not None           # a cut at a boundary is of the plan walked
+            assert self.plan is not None  # a cut at a boundary is of the plan walked
             initial = dict(self.plan.initial)
         plan = FootstepPlan(initial=initial, steps=list(cut.kept) + list(steps))
         validate_plan(plan, self.nao, self.pattern.com_height)
         tl = build_timeline(plan, self.pattern.timing, self.pattern.sample_time)
         self.plan, self.start = plan, cut.start
         self.end = cut.start + tl.n_samples
-        self.boundaries = [cut.start + int(round(seg.t1 / self.pattern.sample_time))
-                           for seg in tl.segments if seg.kind == "single"]
+        self.boundaries = [
+            cut.start + int(round(seg.t1 / self.pattern.sample_time))
+            for seg in tl.segments
+            if seg.kind == "single"
+        ]
         self.plan_id += 1
         return plan, cut.start
 
@@ -125,16 +135,24 @@ class Replanner:
     :meth:`search_done`).
     """
 
-    def __init__(self, state: PlannerState, planning_lead: int, step_period: float,
-                 cmd_vel_steps: int, report: Report, publish: Callable, wake: Callable):
+    def __init__(
+        self,
+        state: PlannerState,
+        planning_lead: int,
+        step_period: float,
+        cmd_vel_steps: int,
+        report: Report,
+        publish: Callable,
+        wake: Callable,
+    ):
         self.state, self.planning_lead = state, planning_lead
         self.step_period, self.cmd_vel_steps = step_period, cmd_vel_steps
         self.report, self.publish, self.wake = report, publish, wake
         self.frontier: int | None = None
-        self.twist: Twist | None = None          # the velocity walk's twist (None: not one)
-        self._velocity_fresh = 0                 # steps kept before the velocity walk's last plan
+        self.twist: Twist | None = None  # the velocity walk's twist (None: not one)
+        self._velocity_fresh = 0  # steps kept before the velocity walk's last plan
         self._pending: PlanRequest | None = None  # waiting for the pipeline / a boundary
-        self._inflight: tuple[PlanRequest, Cut, Future] | None = None   # in the worker thread
+        self._inflight: tuple[PlanRequest, Cut, Future] | None = None  # in the worker thread
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="footstep_search")
 
     def close(self) -> None:
@@ -159,14 +177,17 @@ class Replanner:
         """A /cmd_vel twist: start, steer (at the next footstep boundary) or stop a walk."""
         if twist.is_zero:
             if self.twist is None and self.state.plan is None and self._inflight is None:
-                return                               # standing already
+                return  # standing already
             self.submit(self._velocity_request(twist, "cmd_vel stop"))
             return
         walking = self.twist is not None and self.state.plan is not None
         self.twist = twist
         if not walking:
-            self.submit(self._velocity_request(
-                twist, f"cmd_vel ({twist.vx:.3f}, {twist.vy:.3f}, {twist.wz:.3f})"))
+            self.submit(
+                self._velocity_request(
+                    twist, f"cmd_vel ({twist.vx:.3f}, {twist.vy:.3f}, {twist.wz:.3f})"
+                )
+            )
         # else: the replan at the next footstep boundary takes the newest twist (at most one
         # replan per step however fast a teleop publishes; the cut is >= margin ahead anyway)
 
@@ -185,8 +206,10 @@ class Replanner:
     # ------------------------------------------------------------------ planning
     def _velocity_request(self, twist: Twist, label: str) -> PlanRequest:
         def make(stance, first):
-            return twist_steps(stance, twist, self.step_period, self.state.limits,
-                               self.cmd_vel_steps, first=first)
+            return twist_steps(
+                stance, twist, self.step_period, self.state.limits, self.cmd_vel_steps, first=first
+            )
+
         return PlanRequest(label, make, velocity=not twist.is_zero)
 
     def _velocity_replan(self) -> None:
@@ -231,13 +254,20 @@ class Replanner:
             return
         if not self.state.still_valid(cut, self.frontier + 1):
             later = self.state.prepare(self.frontier + 1)
-            if (cut.boundary is None and later is not None and later.boundary is None
-                    and later.plan_id == cut.plan_id):
-                self._commit(req, later, steps)      # still standing: same stance, later start
+            if (
+                cut.boundary is None
+                and later is not None
+                and later.boundary is None
+                and later.plan_id == cut.plan_id
+            ):
+                self._commit(req, later, steps)  # still standing: same stance, later start
                 return
             # the search outlasted its boundary: again from a later one
-            self.report("WARN", f"{req.label}: the search missed its footstep boundary, "
-                        "planning again from a later one")
+            self.report(
+                "WARN",
+                f"{req.label}: the search missed its footstep boundary, "
+                "planning again from a later one",
+            )
             self._pending = req
             self._try(req)
             return
@@ -260,5 +290,10 @@ class Replanner:
         if req.velocity:
             self._velocity_fresh = len(cut.kept)
         self.publish(plan, start)
-        self.report("OK", f"{req.label}: planned {len(plan.steps)} steps", plan_start=start,
-                    plan_end=self.state.end, steps=len(plan.steps))
+        self.report(
+            "OK",
+            f"{req.label}: planned {len(plan.steps)} steps",
+            plan_start=start,
+            plan_end=self.state.end,
+            steps=len(plan.steps),
+        )

@@ -79,8 +79,9 @@ def linear_height(t, t_i, t_ss, z_elev):
     return z_elev * _rise(_tau(t, t_i, t_ss))
 
 
-def feet_trajectories(timeline: Timeline, z_elev: float, profile: str = "cubic"
-                      ) -> dict[str, np.ndarray]:
+def feet_trajectories(
+    timeline: Timeline, z_elev: float, profile: str = "cubic"
+) -> dict[str, np.ndarray]:
     """Sole trajectories {'left', 'right'} -> (K, 4) rows [x, y, z, yaw] in ``world``.
 
     A foot that is not swinging is flat (z = 0) on its current sole; the floating foot of each
@@ -101,13 +102,13 @@ def feet_trajectories(timeline: Timeline, z_elev: float, profile: str = "cubic"
         end = np.empty((len(segs), 3))
         swings = np.zeros(len(segs), dtype=bool)
         pose = timeline.plan.initial[side]
-        yaw = pose.theta            # continuous (unwrapped) yaw of this foot
+        yaw = pose.theta  # continuous (unwrapped) yaw of this foot
         for i, seg in enumerate(segs):
             start[i] = end[i] = (pose.x, pose.y, yaw)
             if seg.kind == "single" and seg.swing_side == side:
                 a, b = seg.swing_from, seg.swing_to
                 assert a is not None and b is not None  # a single-support segment has both
-                turn = float(wrap_angle(b.theta - a.theta))      # shortest angle
+                turn = float(wrap_angle(b.theta - a.theta))  # shortest angle
                 start[i] = (a.x, a.y, yaw)
                 end[i] = (b.x, b.y, yaw + turn)
                 swings[i] = True
@@ -116,8 +117,8 @@ def feet_trajectories(timeline: Timeline, z_elev: float, profile: str = "cubic"
         dt = np.array([s.duration for s in segs])[seg_of]
         u = np.where(swings[seg_of], np.clip((t - t0) / dt, 0.0, 1.0), 0.0)
         p0, p1 = start[seg_of], end[seg_of]
-        xyyaw = p0 + (p1 - p0) * blend(u)[:, None]                      # eq. 3.17 / 3.15
-        z = z_elev * blend(_rise(u)) * swings[seg_of]                    # eq. 3.18 / 3.16
+        xyyaw = p0 + (p1 - p0) * blend(u)[:, None]  # eq. 3.17 / 3.15
+        z = z_elev * blend(_rise(u)) * swings[seg_of]  # eq. 3.18 / 3.16
         # a foot at rest has p0 = p1: it stays on its footstep
         out[side] = np.column_stack([xyyaw[:, 0], xyyaw[:, 1], z, xyyaw[:, 2]])
     return out

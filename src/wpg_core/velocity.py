@@ -1,10 +1,12 @@
 """Velocity walking: a twist (forward, side, turn rate) -> the next footsteps, within step limits.
 
 The interface NAO users know from naoqi's ``moveToward`` and ROS walkers' ``/cmd_vel``. The
-mid-stance frame M (docs/interfaces.md) is to move by the twist over one step period T_step = T_ss + T_ds:
+mid-stance frame M (docs/interfaces.md) is to move by the twist over one step period
+T_step = T_ss + T_ds:
 
     d = (v_x T_step, v_y T_step, ω T_step), each clipped to the per-step limits
-        (max_forward / max_backward, max_lateral, max_turn of :class:`~wpg_core.planner.PlannerLimits`).
+        (max_forward / max_backward, max_lateral, max_turn of
+        :class:`~wpg_core.planner.PlannerLimits`).
 
 Step i of swing side σ (+1 left, −1 right) moves M to M' = M ⊕ d and lands the swing sole at
 
@@ -13,8 +15,9 @@ Step i of swing side σ (+1 left, −1 right) moves M to M' = M ⊕ d and lands 
 A step of the foot on the side of the motion *opens* (the soles spread by 2|d_y| and splay by
 2|d_θ| for one step), the next one *closes* (the feet come back to ``sep`` apart and parallel), so
 M advances by d on every step and across the support sole the origins stay at least
-``sep``·cos d_θ apart (never crossing) — the omnidirectional scheme of RoboCup walkers. Forward motion is shared by both steps (the swing
-sole lands d_x ahead of the support sole on a straight walk, as in the seed's tables).
+``sep``·cos d_θ apart (never crossing) — the omnidirectional scheme of RoboCup walkers.
+Forward motion is shared by both steps (the swing sole lands d_x ahead of the support sole on a
+straight walk, as in the seed's tables).
 
 M is not the mean of the two soles (on a forward walk it sits level with the last landed
 sole); it is recovered from the support sole by the inverse of the landing rule, so a plan
@@ -91,21 +94,25 @@ def _landing(side: str, mid, yaw: float, d, sep: float) -> tuple[Footstep, np.nd
     yaw2 = yaw + d[2]
     lat, turn = _offset(side, d, sep)
     c2, s2 = math.cos(yaw2), math.sin(yaw2)
-    foot = Footstep(side, float(mid2[0] - s2 * lat), float(mid2[1] + c2 * lat),
-                    float(wrap_angle(yaw2 + turn)))
+    foot = Footstep(
+        side, float(mid2[0] - s2 * lat), float(mid2[1] + c2 * lat), float(wrap_angle(yaw2 + turn))
+    )
     return foot, mid2, yaw2
 
 
-def closing_steps(stance: dict[str, Footstep], first: str, separation: float,
-                  tol: float = 1e-4) -> list[Footstep]:
+def closing_steps(
+    stance: dict[str, Footstep], first: str, separation: float, tol: float = 1e-4
+) -> list[Footstep]:
     """Steps that put the feet side by side (``separation`` apart, parallel): the ``first``
     foot next to the other one; none if it already stands there (to ``tol`` m / rad)."""
     support = stance[other(first)]
     sigma = 1.0 if first == "left" else -1.0
     target = support.compose(first, 0.0, sigma * separation, 0.0)
     now = stance[first]
-    if (np.linalg.norm(now.position - target.position) <= tol
-            and abs(float(wrap_angle(now.theta - target.theta))) <= tol):
+    if (
+        np.linalg.norm(now.position - target.position) <= tol
+        and abs(float(wrap_angle(now.theta - target.theta))) <= tol
+    ):
         return []
     return [target]
 
@@ -118,8 +125,14 @@ def first_side(twist: Twist) -> str:
     return "left"
 
 
-def twist_steps(stance: dict[str, Footstep], twist: Twist, step_period: float, limits,
-                n_steps: int, first: str | None = None) -> list[Footstep]:
+def twist_steps(
+    stance: dict[str, Footstep],
+    twist: Twist,
+    step_period: float,
+    limits,
+    n_steps: int,
+    first: str | None = None,
+) -> list[Footstep]:
     """``n_steps`` steps of the twist from ``stance`` (then the closing steps).
 
     ``first``: the foot that must step first (the one not supporting at a replanning
@@ -131,7 +144,7 @@ def twist_steps(stance: dict[str, Footstep], twist: Twist, step_period: float, l
     d = step_motion(twist, step_period, limits)
     steps: list[Footstep] = []
     stance = dict(stance)
-    if np.any(d != 0.0):                      # a zero twist gives d = 0
+    if np.any(d != 0.0):  # a zero twist gives d = 0
         mid, yaw = _frame_from_support(stance[other(side)], d, limits.separation)
         for _ in range(int(n_steps)):
             foot, mid, yaw = _landing(side, mid, yaw, d, limits.separation)

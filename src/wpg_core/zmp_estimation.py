@@ -56,8 +56,10 @@ def _zmp_from_wrench(f: np.ndarray, tau: np.ndarray, p_z: float) -> np.ndarray:
     fz = f[..., 2]
     if np.any(~(fz > 0.0)):
         k = np.flatnonzero(~(np.atleast_1d(fz) > 0.0))[0]
-        raise ValueError(f"vertical ground force M g + dP_z = {np.atleast_1d(fz)[k]:.6g} N is "
-                         f"not positive (sample {k}): the feet would leave the ground, no ZMP")
+        raise ValueError(
+            f"vertical ground force M g + dP_z = {np.atleast_1d(fz)[k]:.6g} N is "
+            f"not positive (sample {k}): the feet would leave the ground, no ZMP"
+        )
     px = (p_z * f[..., 0] - tau[..., 1]) / fz
     py = (p_z * f[..., 1] + tau[..., 0]) / fz
     return np.stack([px, py], axis=-1)
@@ -66,35 +68,39 @@ def _zmp_from_wrench(f: np.ndarray, tau: np.ndarray, p_z: float) -> np.ndarray:
 def _zmp_from_momentum_rates(mass, g, c, dP, dL, p_z) -> np.ndarray:
     """Eq. 2.120-2.121 from c, Ṗ, L̇ (about the origin), vectorised over leading axes."""
     den = mass * g + dP[..., 2]
-    f = np.stack([dP[..., 0], dP[..., 1], den], axis=-1)          # Ṗ - M G
+    f = np.stack([dP[..., 0], dP[..., 1], den], axis=-1)  # Ṗ - M G
     tau = dL + mass * g * np.stack([c[..., 1], -c[..., 0], np.zeros_like(c[..., 0])], axis=-1)
-    return _zmp_from_wrench(f, tau, p_z)                          # τ = L̇ - c × M G
+    return _zmp_from_wrench(f, tau, p_z)  # τ = L̇ - c × M G
 
 
-def multibody_zmp(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray,
-                  a: np.ndarray, p_z: float = 0.0) -> np.ndarray:
+def multibody_zmp(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, p_z: float = 0.0
+) -> np.ndarray:
     """Multibody ZMP (eq. 2.120-2.121) of the motion (q, v, a) on the floor z = p_z: (2,)."""
     dhg = pin.computeCentroidalMomentumTimeVariation(
-        model, data, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float))
+        model, data, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float)
+    )
     c = data.com[0]
     dP = dhg.linear
-    dL = pin.skew(c) @ dP + dhg.angular                           # L̇ = c × Ṗ + L̇_G
+    dL = pin.skew(c) @ dP + dhg.angular  # L̇ = c × Ṗ + L̇_G
     return _zmp_from_momentum_rates(data.mass[0], _gravity(model), c, dP, dL, p_z)
 
 
-def multibody_zmp_rnea(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray,
-                       a: np.ndarray, p_z: float = 0.0) -> np.ndarray:
+def multibody_zmp_rnea(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, p_z: float = 0.0
+) -> np.ndarray:
     """The same ZMP from the free-flyer wrench of RNEA (the total contact wrench): (2,)."""
     _gravity(model)
     if model.joints[1].shortname() != "JointModelFreeFlyer":
         raise ValueError("multibody_zmp_rnea needs a free-flyer root joint")
     tau = pin.rnea(model, data, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float))
-    wrench = data.oMi[1].act(pin.Force(tau[:6]))                  # base frame -> world origin
+    wrench = data.oMi[1].act(pin.Force(tau[:6]))  # base frame -> world origin
     return _zmp_from_wrench(wrench.linear, wrench.angular, p_z)
 
 
-def finite_difference_velocities(model: pin.Model, qs: np.ndarray,
-                                 sample_time: float) -> tuple[np.ndarray, np.ndarray]:
+def finite_difference_velocities(
+    model: pin.Model, qs: np.ndarray, sample_time: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(v, a), each (K, nv), of the sampled motion ``qs`` (K, nq) by differences on the manifold.
 
     With D_k = q_{k+1} ⊖ q_k (pin.difference, the Lie-group log) and q_{k-1} ⊖ q_k = -D_{k-1}
@@ -122,7 +128,7 @@ def finite_difference_velocities(model: pin.Model, qs: np.ndarray,
         return pin.difference(model, qs[i], qs[j])
 
     D = np.empty((K - 1, model.nv))
-    if model.nq == model.nv:                                      # vector space: plain np.diff
+    if model.nq == model.nv:  # vector space: plain np.diff
         D[:] = np.diff(qs, axis=0)
     else:
         for k in range(K - 1):
@@ -130,20 +136,27 @@ def finite_difference_velocities(model: pin.Model, qs: np.ndarray,
     v = np.empty((K, model.nv))
     a = np.empty((K, model.nv))
     v[1:-1] = (D[1:] + D[:-1]) / (2.0 * T)
-    a[1:-1] = (D[1:] - D[:-1]) / T ** 2
+    a[1:-1] = (D[1:] - D[:-1]) / T**2
     for end, step in ((0, 1), (K - 1, -1)):
         phi1 = D[0] if step == 1 else -D[-1]
         phi2 = diff(end, end + 2 * step)
         v[end] = step * (4.0 * phi1 - phi2) / (2.0 * T)
         if K >= 4:
-            a[end] = (-5.0 * phi1 + 4.0 * phi2 - diff(end, end + 3 * step)) / T ** 2
+            a[end] = (-5.0 * phi1 + 4.0 * phi2 - diff(end, end + 3 * step)) / T**2
         else:
-            a[end] = (phi2 - 2.0 * phi1) / T ** 2
+            a[end] = (phi2 - 2.0 * phi1) / T**2
     return v, a
 
 
-def multibody_zmp_central(model: pin.Model, data: pin.Data, q_prev: np.ndarray, q: np.ndarray,
-                          q_next: np.ndarray, sample_time: float, p_z: float = 0.0) -> np.ndarray:
+def multibody_zmp_central(
+    model: pin.Model,
+    data: pin.Data,
+    q_prev: np.ndarray,
+    q: np.ndarray,
+    q_next: np.ndarray,
+    sample_time: float,
+    p_z: float = 0.0,
+) -> np.ndarray:
     """Multibody ZMP (2,) of the middle of three samples: ``multibody_zmp_trajectory`` of
     (q_prev, q, q_next) at its inner sample, computed alone (one pinocchio call, not three).
 
@@ -153,11 +166,12 @@ def multibody_zmp_central(model: pin.Model, data: pin.Data, q_prev: np.ndarray, 
     d0 = pin.difference(model, np.asarray(q_prev, float), np.asarray(q, float))
     d1 = pin.difference(model, np.asarray(q, float), np.asarray(q_next, float))
     T = float(sample_time)
-    return multibody_zmp(model, data, q, (d1 + d0) / (2.0 * T), (d1 - d0) / T ** 2, p_z)
+    return multibody_zmp(model, data, q, (d1 + d0) / (2.0 * T), (d1 - d0) / T**2, p_z)
 
 
-def multibody_zmp_trajectory(model: pin.Model, data: pin.Data, qs: np.ndarray,
-                             sample_time: float, p_z: float = 0.0) -> np.ndarray:
+def multibody_zmp_trajectory(
+    model: pin.Model, data: pin.Data, qs: np.ndarray, sample_time: float, p_z: float = 0.0
+) -> np.ndarray:
     """Multibody ZMP (eq. 2.120-2.121) of every sample of ``qs`` (K, nq): (K, 2).
 
     v and a come from ``finite_difference_velocities`` (error O(T²)); one pinocchio call per
@@ -167,32 +181,35 @@ def multibody_zmp_trajectory(model: pin.Model, data: pin.Data, qs: np.ndarray,
     qs = np.asarray(qs, dtype=float)
     K = qs.shape[0]
     c = np.empty((K, 3))
-    dh = np.empty((K, 6))                                         # (Ṗ, L̇_G)
+    dh = np.empty((K, 6))  # (Ṗ, L̇_G)
     for k in range(K):
         dh[k] = pin.computeCentroidalMomentumTimeVariation(model, data, qs[k], v[k], a[k]).vector
         c[k] = data.com[0]
     dP = dh[:, :3]
-    dL = np.cross(c, dP) + dh[:, 3:]                              # L̇ = c × Ṗ + L̇_G
+    dL = np.cross(c, dP) + dh[:, 3:]  # L̇ = c × Ṗ + L̇_G
     return _zmp_from_momentum_rates(data.mass[0], _gravity(model), c, dP, dL, p_z)
 
 
 # -- force sensors (eq. 2.110-2.115) -------------------------------------------------------
-def zmp_from_sensors(positions: np.ndarray, forces: np.ndarray, torques: np.ndarray | None = None,
-                     p_z: float = 0.0) -> tuple[np.ndarray, float]:
+def zmp_from_sensors(
+    positions: np.ndarray, forces: np.ndarray, torques: np.ndarray | None = None, p_z: float = 0.0
+) -> tuple[np.ndarray, float]:
     """ZMP (2,) and Σ f_jz of N sensors at ``positions`` (N, 3) measuring ``forces`` and
     ``torques`` (N, 3), world axes (eq. 2.112-2.113). ``torques`` None: pure force sensors."""
     p = np.atleast_2d(np.asarray(positions, dtype=float))
     f = np.atleast_2d(np.asarray(forces, dtype=float))
     t = np.zeros_like(f) if torques is None else np.atleast_2d(np.asarray(torques, dtype=float))
     if p.shape != f.shape or t.shape != f.shape or f.shape[1] != 3:
-        raise ValueError(f"positions, forces and torques must be (N, 3) alike, got "
-                         f"{p.shape}, {f.shape}, {t.shape}")
+        raise ValueError(
+            f"positions, forces and torques must be (N, 3) alike, got "
+            f"{p.shape}, {f.shape}, {t.shape}"
+        )
     fz = float(f[:, 2].sum())
     if not fz > 0.0:
         raise ValueError(f"total vertical sensor force is {fz:.6g} N: no foot is loaded, no ZMP")
     h = p[:, 2] - p_z
-    px = np.sum(-t[:, 1] - h * f[:, 0] + p[:, 0] * f[:, 2]) / fz        # eq. 2.112
-    py = np.sum(t[:, 0] - h * f[:, 1] + p[:, 1] * f[:, 2]) / fz         # eq. 2.113
+    px = np.sum(-t[:, 1] - h * f[:, 0] + p[:, 0] * f[:, 2]) / fz  # eq. 2.112
+    py = np.sum(t[:, 0] - h * f[:, 1] + p[:, 1] * f[:, 2]) / fz  # eq. 2.113
     return np.array([px, py]), fz
 
 
@@ -201,8 +218,11 @@ def zmp_double_support(zmp_r, fz_r: float, zmp_l, fz_l: float) -> tuple[np.ndarr
 
     A foot with zero load is ignored (its ZMP may be undefined, e.g. NaN).
     """
-    loaded = [(np.asarray(z, dtype=float), float(f)) for z, f in ((zmp_r, fz_r), (zmp_l, fz_l))
-              if f != 0.0]
+    loaded = [
+        (np.asarray(z, dtype=float), float(f))
+        for z, f in ((zmp_r, fz_r), (zmp_l, fz_l))
+        if f != 0.0
+    ]
     total = sum(f for _, f in loaded)
     if not total > 0.0:
         raise ValueError(f"vertical loads right {fz_r} N, left {fz_l} N: no foot is loaded")
@@ -210,8 +230,12 @@ def zmp_double_support(zmp_r, fz_r: float, zmp_l, fz_l: float) -> tuple[np.ndarr
     return zmp, float(total)
 
 
-def zmp_from_fsr(nao: NaoModel, sole_poses: Mapping[str, pin.SE3],
-                 readings: Mapping[str, np.ndarray], p_z: float = 0.0) -> tuple[np.ndarray, float]:
+def zmp_from_fsr(
+    nao: NaoModel,
+    sole_poses: Mapping[str, pin.SE3],
+    readings: Mapping[str, np.ndarray],
+    p_z: float = 0.0,
+) -> tuple[np.ndarray, float]:
     """ZMP (2,) and total vertical load from NAO's foot FSRs.
 
     ``readings[side]``: the 4 FSR forces (N, along the sole normal, LoLA order FL FR RL RR) of

@@ -111,29 +111,68 @@ def build_timeline(plan: FootstepPlan, timing, sample_time: float) -> Timeline:
     def add(duration, kind, support, zmp0, zmp1, stance, name, swing=(None, None, None)):
         nonlocal t
         if duration > 0.0:
-            segments.append(Segment(t, t + duration, kind, support, *swing,
-                                    np.asarray(zmp0, float), np.asarray(zmp1, float),
-                                    tuple(stance), name))
+            segments.append(
+                Segment(
+                    t,
+                    t + duration,
+                    kind,
+                    support,
+                    *swing,
+                    np.asarray(zmp0, float),
+                    np.asarray(zmp1, float),
+                    tuple(stance),
+                    name,
+                )
+            )
             t += duration
 
     soles = plan.soles()  # p_0 … p_N
     feet = dict(plan.initial)
     mid0 = 0.5 * (feet["left"].position + feet["right"].position)
     first = soles[0]
-    add(timing.start_hold, "double", first.side, mid0, mid0,
-        (feet["right"], feet["left"]), "start_hold")
-    add(timing.start_shift, "double", first.side, mid0, first.position,
-        (feet["right"], feet["left"]), "start_shift")
+    add(
+        timing.start_hold,
+        "double",
+        first.side,
+        mid0,
+        mid0,
+        (feet["right"], feet["left"]),
+        "start_hold",
+    )
+    add(
+        timing.start_shift,
+        "double",
+        first.side,
+        mid0,
+        first.position,
+        (feet["right"], feet["left"]),
+        "start_shift",
+    )
     n_steps = len(plan.steps)
     for n in range(n_steps):
         p_n, p_next = soles[n], soles[n + 1]
         swing_from = feet[p_next.side]
-        add(timing.t_ss, "single", p_n.side, p_n.position, p_n.position, (p_n,),
-            f"single {n}", (p_next.side, swing_from, p_next))
+        add(
+            timing.t_ss,
+            "single",
+            p_n.side,
+            p_n.position,
+            p_n.position,
+            (p_n,),
+            f"single {n}",
+            (p_next.side, swing_from, p_next),
+        )
         feet[p_next.side] = p_next
         if n < n_steps - 1:
-            add(timing.t_ds, "double", p_next.side, p_n.position, p_next.position,
-                (p_n, p_next), f"double {n}")
+            add(
+                timing.t_ds,
+                "double",
+                p_next.side,
+                p_n.position,
+                p_next.position,
+                (p_n, p_next),
+                f"double {n}",
+            )
     last, landed = soles[n_steps - 1], soles[n_steps]
     mid = 0.5 * (last.position + landed.position)
     add(timing.end_shift, "double", last.side, last.position, mid, (last, landed), "end_shift")
@@ -201,5 +240,14 @@ def signed_distance_to_polygon(point, polygon: np.ndarray) -> float:
     return float(dist if inside else -dist)
 
 
-__all__ = ["Segment", "Timeline", "build_timeline", "zmp_reference", "support_sides",
-           "phase_kinds", "support_polygon", "convex_hull", "signed_distance_to_polygon"]
+__all__ = [
+    "Segment",
+    "Timeline",
+    "build_timeline",
+    "zmp_reference",
+    "support_sides",
+    "phase_kinds",
+    "support_polygon",
+    "convex_hull",
+    "signed_distance_to_polygon",
+]

@@ -24,7 +24,7 @@ class ZmpStream:
         self._base: dict[int, np.ndarray] = {}
         self.q: dict[int, np.ndarray] = {}
         self.first: int | None = None
-        self.next: int | None = None      # next sample whose ZMP is due
+        self.next: int | None = None  # next sample whose ZMP is due
 
     def add(self, j: int, joints=None, base=None) -> list[tuple[int, np.ndarray]]:
         if joints is not None:
@@ -39,8 +39,14 @@ class ZmpStream:
         while self.next is not None and self.next + 1 in self.q:
             k = self.next
             prev = self.q[k - 1] if k - 1 in self.q else self.q[k]
-            out.append((k, multibody_zmp_central(self.nao.model, self.data, prev, self.q[k], self.q[k + 1],
-                                     self.T, self.p_z)))
+            out.append(
+                (
+                    k,
+                    multibody_zmp_central(
+                        self.nao.model, self.data, prev, self.q[k], self.q[k + 1], self.T, self.p_z
+                    ),
+                )
+            )
             self.q.pop(k - 1, None)
             self.next = k + 1
         return out
@@ -63,15 +69,17 @@ class MeasuredZmp:
         parts = self._parts.setdefault(t_ns, {})
         parts.update(part)
         if len(parts) < 3:
-            while len(self._parts) > PENDING_STAMPS:       # a part that never came
+            while len(self._parts) > PENDING_STAMPS:  # a part that never came
                 del self._parts[min(self._parts)]
             return None
         del self._parts[t_ns]
-        for old in [t for t in self._parts if t < t_ns]:      # stale halves
+        for old in [t for t in self._parts if t < t_ns]:  # stale halves
             del self._parts[old]
         q = np.concatenate([parts["base"], parts["joints"]])
         pin.framesForwardKinematics(self.nao.model, self.data, q)
-        soles = {side: self.data.oMf[self.nao.frame_id[frame]]
-                 for side, frame in (("left", "l_sole"), ("right", "r_sole"))}
-        fsr = parts["fsr"]                                     # LoLA order: L FL FR RL RR, R ...
+        soles = {
+            side: self.data.oMf[self.nao.frame_id[frame]]
+            for side, frame in (("left", "l_sole"), ("right", "r_sole"))
+        }
+        fsr = parts["fsr"]  # LoLA order: L FL FR RL RR, R ...
         return zmp_from_fsr(self.nao, soles, {"left": fsr[:4], "right": fsr[4:8]}, self.p_z)

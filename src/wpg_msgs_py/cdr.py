@@ -41,6 +41,7 @@ class CdrError(ValueError):
 
 # --------------------------------------------------------------------------- writing
 
+
 class _Writer:
     __slots__ = ("b",)
 
@@ -58,7 +59,7 @@ class _Writer:
 
     def time(self, ns: int) -> None:
         sec, nsec = divmod(int(ns), _NS)
-        if not -2**31 <= sec < 2**31:
+        if not -(2**31) <= sec < 2**31:
             raise CdrError(f"time {ns} ns does not fit builtin_interfaces/Time.sec (int32)")
         self.pad(4)
         self.b += _TIME.pack(sec, nsec)
@@ -81,7 +82,7 @@ class _Writer:
     def f64_seq(self, values) -> None:
         a = np.ascontiguousarray(values, dtype="<f8").ravel()
         self.u32(a.size)
-        if a.size:                # an empty array has no alignment padding (Fast CDR)
+        if a.size:  # an empty array has no alignment padding (Fast CDR)
             self.f64(a)
 
     def header(self, stamp_ns: int, frame_id: str) -> None:
@@ -118,8 +119,9 @@ def pose_stamped(stamp_ns: int, frame_id: str, xyz, quat_xyzw) -> bytes:
     return w.bytes()
 
 
-def joint_state(stamp_ns: int, names: Sequence[str], position, velocity=(), effort=(),
-                frame_id: str = "") -> bytes:
+def joint_state(
+    stamp_ns: int, names: Sequence[str], position, velocity=(), effort=(), frame_id: str = ""
+) -> bytes:
     """sensor_msgs/JointState."""
     w = _Writer()
     w.header(stamp_ns, frame_id)
@@ -137,21 +139,22 @@ def clock(stamp_ns: int) -> bytes:
     return w.bytes()
 
 
-def multi_dof_trajectory(stamp_ns: int, frame_id: str, joint_names: Sequence[str],
-                         transforms) -> bytes:
+def multi_dof_trajectory(
+    stamp_ns: int, frame_id: str, joint_names: Sequence[str], transforms
+) -> bytes:
     """trajectory_msgs/MultiDOFJointTrajectory of one point: ``transforms`` (n, 7) rows
     (tx, ty, tz, qx, qy, qz, qw), no velocities or accelerations, time_from_start 0."""
     t = np.asarray(transforms, dtype=float).reshape(-1, 7)
     w = _Writer()
     w.header(stamp_ns, frame_id)
     w.strings(joint_names)
-    w.u32(1)                      # points
-    w.u32(len(t))                 # transforms
+    w.u32(1)  # points
+    w.u32(len(t))  # transforms
     if len(t):
         w.f64(t)
-    w.u32(0)                      # velocities
-    w.u32(0)                      # accelerations
-    w.time(0)                     # time_from_start (builtin_interfaces/Duration: int32, uint32)
+    w.u32(0)  # velocities
+    w.u32(0)  # accelerations
+    w.time(0)  # time_from_start (builtin_interfaces/Duration: int32, uint32)
     return w.bytes()
 
 
@@ -170,8 +173,10 @@ class _Reader:
     def __init__(self, data: Buffer, what: str) -> None:
         self.d, self.what = data, what
         if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
-            raise CdrError(f"{what}: not a plain CDR message (encapsulation "
-                           f"{bytes(data[:4]).hex() or 'missing'})")
+            raise CdrError(
+                f"{what}: not a plain CDR message (encapsulation "
+                f"{bytes(data[:4]).hex() or 'missing'})"
+            )
         self.e = "<" if data[1] == 1 else ">"
         self._u32, self._time = _STRUCTS[self.e]
         self.o = 4
@@ -184,7 +189,7 @@ class _Reader:
         self.o += (-(self.o - 4)) % n
 
     def u32(self) -> int:
-        self.o += (-self.o) % 4              # (4-alignment from the header's end = from 0)
+        self.o += (-self.o) % 4  # (4-alignment from the header's end = from 0)
         try:
             (v,) = self._u32.unpack_from(self.d, self.o)
         except struct.error:
@@ -203,10 +208,10 @@ class _Reader:
 
     def string(self) -> str:
         n = self.u32()
-        if n == 0:                # some writers send an empty string as length 0
+        if n == 0:  # some writers send an empty string as length 0
             return ""
         self._need(n)
-        s = bytes(self.d[self.o:self.o + n - 1]).decode("utf-8", "replace")
+        s = bytes(self.d[self.o : self.o + n - 1]).decode("utf-8", "replace")
         self.o += n
         return s
 
@@ -215,7 +220,7 @@ class _Reader:
         if expect is not None and self.e == "<":
             self.o += (-self.o) % 4
             blob = _strings_blob(expect)
-            if self.d[self.o:self.o + len(blob)] == blob:
+            if self.d[self.o : self.o + len(blob)] == blob:
                 self.o += len(blob)
                 return list(expect)
         return [self.string() for _ in range(self.count(1))]
@@ -223,8 +228,7 @@ class _Reader:
     def count(self, min_size: int) -> int:
         n = self.u32()
         if n * min_size > len(self.d) - self.o:
-            raise CdrError(f"{self.what}: sequence of {n} elements in a "
-                           f"{len(self.d)}-byte message")
+            raise CdrError(f"{self.what}: sequence of {n} elements in a {len(self.d)}-byte message")
         return n
 
     def f64(self, n: int) -> np.ndarray:
@@ -262,8 +266,9 @@ def pose_stamped_from(data: Buffer) -> tuple[int, str, np.ndarray]:
     return stamp, frame, r.f64(7)
 
 
-def joint_state_from(data: Buffer, expect_names: tuple[str, ...] | None = None
-                     ) -> tuple[int, str, list[str], np.ndarray, np.ndarray, np.ndarray]:
+def joint_state_from(
+    data: Buffer, expect_names: tuple[str, ...] | None = None
+) -> tuple[int, str, list[str], np.ndarray, np.ndarray, np.ndarray]:
     """(stamp ns, frame_id, names, position, velocity, effort) of a sensor_msgs/JointState;
     ``expect_names``: the names it usually carries (then they are compared, not parsed)."""
     r = _Reader(data, "JointState")
@@ -281,7 +286,7 @@ def multi_dof_trajectory_from(data: Buffer) -> tuple[int, str, list[str], list[n
     points = []
     for _ in range(r.count(12)):
         points.append(r.f64(7 * r.count(56)).reshape(-1, 7))
-        for _twists in range(2):                       # velocities, accelerations (Twist)
+        for _twists in range(2):  # velocities, accelerations (Twist)
             r.f64(6 * r.count(48))
-        r.time()                                       # time_from_start
+        r.time()  # time_from_start
     return stamp, frame, names, points

@@ -31,10 +31,11 @@ _NS = 1_000_000_000
 
 # --------------------------------------------------------------------------- time
 
+
 def time_from_ns(ns: int) -> Time:
     """builtin_interfaces/Time from integer nanoseconds (nanosec always in [0, 1e9))."""
     sec, nsec = divmod(int(ns), _NS)
-    if not -2**31 <= sec < 2**31:
+    if not -(2**31) <= sec < 2**31:
         raise ValueError(f"time {ns} ns does not fit builtin_interfaces/Time.sec (int32)")
     return Time(sec=sec, nanosec=nsec)
 
@@ -59,11 +60,13 @@ def to_time(stamp) -> Time:
         return stamp.to_msg()
     if isinstance(stamp, (int, float, np.floating, np.integer)) and not isinstance(stamp, bool):
         return time_from_sec(float(stamp))
-    raise TypeError(f"stamp must be builtin_interfaces/Time, rclpy Time or seconds, "
-                    f"got {type(stamp).__name__}")
+    raise TypeError(
+        f"stamp must be builtin_interfaces/Time, rclpy Time or seconds, got {type(stamp).__name__}"
+    )
 
 
 # --------------------------------------------------------------------------- checks
+
 
 def _finite_vector(values, n: int | None, what: str) -> np.ndarray:
     try:
@@ -81,6 +84,7 @@ def _finite_vector(values, n: int | None, what: str) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- points
+
 
 def point_stamped(p, stamp=0.0, frame_id: str = FRAME_WORLD) -> PointStamped:
     """PointStamped from a (3,) array."""
@@ -105,6 +109,7 @@ def point_from_msg(msg: PointStamped | Point) -> np.ndarray:
 
 # --------------------------------------------------------------------------- poses
 
+
 def yaw_quaternion(theta: float) -> Quaternion:
     """Quaternion of a rotation ``theta`` (rad) about z."""
     h = 0.5 * float(theta)
@@ -122,7 +127,9 @@ def quaternion_yaw(q: Quaternion) -> float:
 
 def pose_from_xytheta(x: float, y: float, theta: float, z: float = 0.0) -> Pose:
     x, y, theta, z = _finite_vector([x, y, theta, z], 4, "pose (x, y, theta, z)")
-    return Pose(position=Point(x=float(x), y=float(y), z=float(z)), orientation=yaw_quaternion(theta))
+    return Pose(
+        position=Point(x=float(x), y=float(y), z=float(z)), orientation=yaw_quaternion(theta)
+    )
 
 
 def xytheta_from_pose(pose: Pose | PoseStamped) -> np.ndarray:
@@ -132,8 +139,9 @@ def xytheta_from_pose(pose: Pose | PoseStamped) -> np.ndarray:
     return np.array([x, y, quaternion_yaw(p.orientation)])
 
 
-def pose_stamped_from_xytheta(x: float, y: float, theta: float, stamp=0.0,
-                              frame_id: str = FRAME_WORLD, z: float = 0.0) -> PoseStamped:
+def pose_stamped_from_xytheta(
+    x: float, y: float, theta: float, stamp=0.0, frame_id: str = FRAME_WORLD, z: float = 0.0
+) -> PoseStamped:
     msg = PoseStamped()
     msg.header.stamp = to_time(stamp)
     msg.header.frame_id = frame_id
@@ -151,8 +159,10 @@ def pose_from_se3(M) -> Pose:
         raise ValueError("SE3.rotation must be a finite 3x3 matrix")
     q = pin.Quaternion(R)
     q.normalize()
-    return Pose(position=Point(x=float(t[0]), y=float(t[1]), z=float(t[2])),
-                orientation=Quaternion(x=float(q.x), y=float(q.y), z=float(q.z), w=float(q.w)))
+    return Pose(
+        position=Point(x=float(t[0]), y=float(t[1]), z=float(t[2])),
+        orientation=Quaternion(x=float(q.x), y=float(q.y), z=float(q.z), w=float(q.w)),
+    )
 
 
 def se3_from_pose(pose: Pose | PoseStamped):
@@ -179,8 +189,9 @@ def pose_stamped_from_se3(M, stamp=0.0, frame_id: str = FRAME_WORLD) -> PoseStam
     return msg
 
 
-def pose_array_from_soles(soles: Iterable[Sequence[float]], stamp=0.0,
-                          frame_id: str = FRAME_WORLD) -> PoseArray:
+def pose_array_from_soles(
+    soles: Iterable[Sequence[float]], stamp=0.0, frame_id: str = FRAME_WORLD
+) -> PoseArray:
     """PoseArray of sole poses given as (x, y, theta) rows (z = 0, on the floor)."""
     msg = PoseArray()
     msg.header.stamp = to_time(stamp)
@@ -206,8 +217,10 @@ def soles_from_pose_array(msg: PoseArray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- joints
 
-def joint_state(positions, stamp=0.0, names: Sequence[str] = JOINT_NAMES,
-                velocities=None, frame_id: str = "") -> JointState:
+
+def joint_state(
+    positions, stamp=0.0, names: Sequence[str] = JOINT_NAMES, velocities=None, frame_id: str = ""
+) -> JointState:
     """JointState from positions in ``names`` order (default: the contract's 22 joints)."""
     names = tuple(names)
     pos = _finite_vector(positions, len(names), "JointState.position")
@@ -221,13 +234,19 @@ def joint_state(positions, stamp=0.0, names: Sequence[str] = JOINT_NAMES,
     return msg
 
 
-def joint_state_cdr(positions, stamp_ns: int, names: Sequence[str] = JOINT_NAMES,
-                    velocities=None, frame_id: str = "") -> bytes:
+def joint_state_cdr(
+    positions,
+    stamp_ns: int,
+    names: Sequence[str] = JOINT_NAMES,
+    velocities=None,
+    frame_id: str = "",
+) -> bytes:
     """:func:`joint_state` serialized (CDR bytes for ``Publisher.publish``, wpg_msgs_py.cdr)."""
     names = tuple(names)
     pos = _finite_vector(positions, len(names), "JointState.position")
-    vel = (() if velocities is None
-           else _finite_vector(velocities, len(names), "JointState.velocity"))
+    vel = (
+        () if velocities is None else _finite_vector(velocities, len(names), "JointState.velocity")
+    )
     return cdr.joint_state(stamp_ns, names, pos, vel, (), frame_id)
 
 
@@ -243,12 +262,11 @@ def joint_positions(msg: JointState | bytes, names: Sequence[str] = JOINT_NAMES)
     else:
         got, pos = list(msg.name), np.asarray(msg.position, dtype=float)
     names = tuple(names)
-    if tuple(got) == names and len(pos) == len(names):      # the usual case: our own order
+    if tuple(got) == names and len(pos) == len(names):  # the usual case: our own order
         bad = np.flatnonzero(~np.isfinite(pos))
         if bad.size:
             k = int(bad[0])
-            raise ValueError(f"JointState.position[{k}] ({names[k]}) is {pos[k]} "
-                             "(must be finite)")
+            raise ValueError(f"JointState.position[{k}] ({names[k]}) is {pos[k]} (must be finite)")
         return np.array(pos, dtype=float)
     index = {n: i for i, n in enumerate(names)}
     if len(pos) != len(got):
@@ -256,14 +274,18 @@ def joint_positions(msg: JointState | bytes, names: Sequence[str] = JOINT_NAMES)
     seen: dict[str, int] = {}
     for k, n in enumerate(got):
         if n not in index:
-            raise ValueError(f"JointState.name[{k}] {n!r} is not a known joint "
-                             f"(expected the {len(names)} contract joints)")
+            raise ValueError(
+                f"JointState.name[{k}] {n!r} is not a known joint "
+                f"(expected the {len(names)} contract joints)"
+            )
         if n in seen:
             raise ValueError(f"JointState.name[{k}] {n!r} is repeated (first at [{seen[n]}])")
         seen[n] = k
     missing = [n for n in names if n not in seen]
     if missing:
-        raise ValueError(f"JointState.name is missing {len(missing)} joint(s): {', '.join(missing)}")
+        raise ValueError(
+            f"JointState.name is missing {len(missing)} joint(s): {', '.join(missing)}"
+        )
     out = np.empty(len(names))
     for n, k in seen.items():
         v = pos[k]
@@ -274,6 +296,7 @@ def joint_positions(msg: JointState | bytes, names: Sequence[str] = JOINT_NAMES)
 
 
 # --------------------------------------------------------------------------- velocity
+
 
 def twist_msg(vx: float = 0.0, vy: float = 0.0, wz: float = 0.0):
     """geometry_msgs/Twist of a walk: linear.x forward, linear.y left, angular.z yaw rate."""
@@ -287,13 +310,19 @@ def twist_msg(vx: float = 0.0, vy: float = 0.0, wz: float = 0.0):
 def twist_from_msg(msg) -> np.ndarray:
     """(v_x, v_y, ω_z) of a geometry_msgs/Twist (the mid-stance frame walks on the floor:
     linear.z and angular.x/y must be 0)."""
-    v = _finite_vector([msg.linear.x, msg.linear.y, msg.angular.z], 3,
-                       "Twist (linear.x, linear.y, angular.z)")
-    for name, value in (("linear.z", msg.linear.z), ("angular.x", msg.angular.x),
-                        ("angular.y", msg.angular.y)):
+    v = _finite_vector(
+        [msg.linear.x, msg.linear.y, msg.angular.z], 3, "Twist (linear.x, linear.y, angular.z)"
+    )
+    for name, value in (
+        ("linear.z", msg.linear.z),
+        ("angular.x", msg.angular.x),
+        ("angular.y", msg.angular.y),
+    ):
         if value != 0.0:
-            raise ValueError(f"Twist.{name} = {value}: a walk on the floor has only "
-                             "linear.x, linear.y and angular.z")
+            raise ValueError(
+                f"Twist.{name} = {value}: a walk on the floor has only "
+                "linear.x, linear.y and angular.z"
+            )
     return v
 
 
@@ -301,6 +330,7 @@ def twist_from_msg(msg) -> np.ndarray:
 # /wpg/obstacles is a visualization_msgs/MarkerArray (RViz and Foxglove draw it as it is):
 # a CYLINDER marker is a circle (pose.position = centre, scale.x = scale.y = diameter), a
 # LINE_STRIP marker a convex polygon (points = vertices, x, y); DELETEALL clears the set.
+
 
 def obstacle_markers(obstacles, stamp=0.0, frame_id: str = FRAME_WORLD, height: float = 0.3):
     """MarkerArray of obstacles in the contract's file form
@@ -328,9 +358,11 @@ def obstacle_markers(obstacles, stamp=0.0, frame_id: str = FRAME_WORLD, height: 
             v = np.asarray(item["polygon"], dtype=float)
             m.type = Marker.LINE_STRIP
             m.scale.x = 0.01
-            m.points = [Point(x=float(x), y=float(y)) for x, y in
-                        _finite_vector(v.ravel(), None, f"obstacle {i} polygon").reshape(-1, 2)]
-            m.points.append(m.points[0])          # closed outline
+            m.points = [
+                Point(x=float(x), y=float(y))
+                for x, y in _finite_vector(v.ravel(), None, f"obstacle {i} polygon").reshape(-1, 2)
+            ]
+            m.points.append(m.points[0])  # closed outline
         out.markers.append(m)
     return out
 
@@ -360,12 +392,15 @@ def obstacles_from_markers(msg) -> list[dict]:
                 raise ValueError(f"{where}: a circle needs scale.x = scale.y > 0, got {d.tolist()}")
             shapes[key] = {"circle": {"center": c.tolist(), "radius": 0.5 * float(d[0])}}
         elif m.type == Marker.LINE_STRIP:
-            v = _finite_vector([c for p in m.points for c in (p.x, p.y)], None,
-                               f"{where}.points").reshape(-1, 2)
+            v = _finite_vector(
+                [c for p in m.points for c in (p.x, p.y)], None, f"{where}.points"
+            ).reshape(-1, 2)
             if len(v) > 3 and np.allclose(v[0], v[-1]):
-                v = v[:-1]                       # a closed outline repeats the first vertex
+                v = v[:-1]  # a closed outline repeats the first vertex
             shapes[key] = {"polygon": v.tolist()}
         else:
-            raise ValueError(f"{where}: type {m.type} is not an obstacle "
-                             "(CYLINDER for a circle, LINE_STRIP for a polygon)")
+            raise ValueError(
+                f"{where}: type {m.type} is not an obstacle "
+                "(CYLINDER for a circle, LINE_STRIP for a polygon)"
+            )
     return list(shapes.values())

@@ -22,11 +22,18 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Quaternion, Transform, Vector3
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from wpg_msgs_py import cdr
 from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, other
 from wpg_core.joints import JOINT_NAMES
-from wpg_msgs_py.convert import (RAW, joint_positions, pose_array_from_soles, soles_from_pose_array,
-                                 time_from_ns, time_to_ns, yaw_quaternion)
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import (
+    RAW,
+    joint_positions,
+    pose_array_from_soles,
+    soles_from_pose_array,
+    time_from_ns,
+    time_to_ns,
+    yaw_quaternion,
+)
 from wpg_msgs_py.topics import FRAME_WORLD
 
 SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
@@ -58,6 +65,7 @@ def stamp_of(j: int, t_ns: int):
 
 # --------------------------------------------------------------------------- task stacks
 
+
 def tasks_msg(j: int, t_ns: int, com, support: str, feet: dict) -> MultiDOFJointTrajectory:
     """The task stack of sample j: CoM (3,), support side, feet side -> [x, y, z, yaw]."""
     msg = MultiDOFJointTrajectory()
@@ -67,8 +75,12 @@ def tasks_msg(j: int, t_ns: int, com, support: str, feet: dict) -> MultiDOFJoint
     msg.joint_names = ["com", SOLE_FRAME[support], SOLE_FRAME[floating]]
     point = MultiDOFJointTrajectoryPoint()
     c = [float(v) for v in com]
-    tr = [Transform(translation=Vector3(x=c[0], y=c[1], z=c[2]),
-                    rotation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))]
+    tr = [
+        Transform(
+            translation=Vector3(x=c[0], y=c[1], z=c[2]),
+            rotation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+        )
+    ]
     for side in (support, floating):
         x, y, z, yaw = (float(v) for v in feet[side])
         tr.append(Transform(translation=Vector3(x=x, y=y, z=z), rotation=yaw_quaternion(yaw)))
@@ -86,9 +98,10 @@ def tasks_cdr(j: int, t_ns: int, com, support: str, feet: dict) -> bytes:
     for row, side in zip(rows[1:], (support, floating)):
         x, y, z, yaw = (float(v) for v in feet[side])
         row[:3] = x, y, z
-        row[5], row[6] = math.sin(0.5 * yaw), math.cos(0.5 * yaw)   # as yaw_quaternion
-    return cdr.multi_dof_trajectory(int(j) * t_ns, FRAME_WORLD,
-                                    ("com", SOLE_FRAME[support], SOLE_FRAME[floating]), rows)
+        row[5], row[6] = math.sin(0.5 * yaw), math.cos(0.5 * yaw)  # as yaw_quaternion
+    return cdr.multi_dof_trajectory(
+        int(j) * t_ns, FRAME_WORLD, ("com", SOLE_FRAME[support], SOLE_FRAME[floating]), rows
+    )
 
 
 def tasks_from_msg(msg: MultiDOFJointTrajectory | bytes, t_ns: int):
@@ -101,12 +114,27 @@ def tasks_from_msg(msg: MultiDOFJointTrajectory | bytes, t_ns: int):
             raise PipelineError(str(exc)) from None
     else:
         stamp, names = time_to_ns(msg.header.stamp), list(msg.joint_names)
-        points = [np.array([[t.translation.x, t.translation.y, t.translation.z,
-                             t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w]
-                            for t in p.transforms]).reshape(-1, 7) for p in msg.points]
+        points = [
+            np.array(
+                [
+                    [
+                        t.translation.x,
+                        t.translation.y,
+                        t.translation.z,
+                        t.rotation.x,
+                        t.rotation.y,
+                        t.rotation.z,
+                        t.rotation.w,
+                    ]
+                    for t in p.transforms
+                ]
+            ).reshape(-1, 7)
+            for p in msg.points
+        ]
     if len(names) != 3 or names[0] != "com" or set(names[1:]) != set(FRAME_SIDE):
-        raise PipelineError(f"task stack joint_names must be [com, support sole, floating sole],"
-                            f" got {names}")
+        raise PipelineError(
+            f"task stack joint_names must be [com, support sole, floating sole], got {names}"
+        )
     if len(points) != 1 or len(points[0]) != 3:
         raise PipelineError("task stack must have one point with 3 transforms")
     vals = points[0]
@@ -122,6 +150,7 @@ def tasks_from_msg(msg: MultiDOFJointTrajectory | bytes, t_ns: int):
 
 
 # --------------------------------------------------------------------------- configurations
+
 
 def base_pose_msg(q: np.ndarray, j: int, t_ns: int) -> PoseStamped:
     """PoseStamped of q's free-flyer (x, y, z, qx, qy, qz, qw), copied exactly."""
@@ -160,6 +189,7 @@ def configuration(joints_msg, base_msg) -> np.ndarray:
 
 # --------------------------------------------------------------------------- footstep plans
 
+
 def footsteps_msg(plan: FootstepPlan, start: int, t_ns: int) -> PoseArray:
     """/wpg/footsteps of ``plan`` starting at sample ``start``: [stance sole that does not move
     first, stance sole that moves first, step 1, step 2, ...]."""
@@ -172,14 +202,18 @@ def plan_from_footsteps(msg: PoseArray) -> FootstepPlan:
     """FootstepPlan of a /wpg/footsteps PoseArray [support sole, moving sole, step 1, ...]."""
     soles = soles_from_pose_array(msg)
     if len(soles) < 3:
-        raise FootstepError(f"/wpg/footsteps needs the two stance soles and at least one step, "
-                            f"got {len(soles)} poses")
+        raise FootstepError(
+            f"/wpg/footsteps needs the two stance soles and at least one step, "
+            f"got {len(soles)} poses"
+        )
     a, b = soles[0], soles[1]
     c, s = np.cos(a[2]), np.sin(a[2])
-    y_b = -s * (b[0] - a[0]) + c * (b[1] - a[1])      # b in a's frame: left of it -> b is left
+    y_b = -s * (b[0] - a[0]) + c * (b[1] - a[1])  # b in a's frame: left of it -> b is left
     moving = "left" if y_b > 0 else "right"
-    initial = {other(moving): Footstep(other(moving), *map(float, a)),
-               moving: Footstep(moving, *map(float, b))}
+    initial = {
+        other(moving): Footstep(other(moving), *map(float, a)),
+        moving: Footstep(moving, *map(float, b)),
+    }
     steps, side = [], moving
     for row in soles[2:]:
         steps.append(Footstep(side, *map(float, row)))

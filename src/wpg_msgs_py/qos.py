@@ -21,30 +21,50 @@ from __future__ import annotations
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-GOAL = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                  reliability=ReliabilityPolicy.RELIABLE,
-                  durability=DurabilityPolicy.VOLATILE)
-STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                    reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
-CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                   reliability=ReliabilityPolicy.BEST_EFFORT,
-                   durability=DurabilityPolicy.VOLATILE)
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+GOAL = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=5,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+STREAM = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+CLOCK = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 #: Internal per-sample streams between the suite's nodes (/wpg/stage1/*, /wpg/stage2/tasks,
 #: /wpg/gaze/target, /wpg/zmp/real_stage1): reliable, keep-last 1000, deep enough for the
 #: start-up burst of N_L + 2 stage-1 samples (a sample lost there would stall the pipeline),
 #: and transient-local: discovery is pairwise, so on a loaded machine a reader may match a
 #: writer after the first samples went out; it still gets them.
-PIPELINE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PIPELINE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
-PROFILES = {"latched": LATCHED, "goal": GOAL, "stream": STREAM, "clock": CLOCK,
-            "pipeline": PIPELINE}
+PROFILES = {
+    "latched": LATCHED,
+    "goal": GOAL,
+    "stream": STREAM,
+    "clock": CLOCK,
+    "pipeline": PIPELINE,
+}
 
 #: RMW_DURATION_INFINITE as rosbag2 (Jazzy) writes it: {sec: 9223372036, nsec: 854775807}.
 INFINITE_SEC, INFINITE_NSEC = divmod(0x7FFFFFFFFFFFFFFF, 10**9)
@@ -56,14 +76,22 @@ def deep(profile: QoSProfile, depth: int = 1000) -> QoSProfile:
     does not change QoS matching). Best-effort / keep-last-1 profiles are returned unchanged."""
     if profile.reliability != ReliabilityPolicy.RELIABLE or profile.depth <= 1:
         return profile
-    return QoSProfile(history=profile.history, depth=max(profile.depth, depth),
-                      reliability=profile.reliability, durability=profile.durability)
+    return QoSProfile(
+        history=profile.history,
+        depth=max(profile.depth, depth),
+        reliability=profile.reliability,
+        durability=profile.durability,
+    )
 
 
 def volatile(profile: QoSProfile) -> QoSProfile:
     """A copy of ``profile`` with volatile durability (matches any publisher's durability)."""
-    return QoSProfile(history=profile.history, depth=profile.depth,
-                      reliability=profile.reliability, durability=DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        history=profile.history,
+        depth=profile.depth,
+        reliability=profile.reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )
 
 
 def _duration(d: Duration) -> tuple[int, int]:
@@ -94,7 +122,8 @@ def qos_to_dict(profile: QoSProfile) -> dict:
         "lifespan": dict(zip(("sec", "nsec"), _duration(profile.lifespan))),
         "liveliness": _policy(profile.liveliness, "automatic"),
         "liveliness_lease_duration": dict(
-            zip(("sec", "nsec"), _duration(profile.liveliness_lease_duration))),
+            zip(("sec", "nsec"), _duration(profile.liveliness_lease_duration))
+        ),
         "avoid_ros_namespace_conventions": bool(profile.avoid_ros_namespace_conventions),
     }
 
@@ -133,10 +162,15 @@ def offered_qos_profiles_yaml(*profiles: QoSProfile) -> str:
             lines += [f"  {key}:", f"    sec: {d[key]['sec']}", f"    nsec: {d[key]['nsec']}"]
         lines.append(f"  liveliness: {d['liveliness']}")
         lease = d["liveliness_lease_duration"]
-        lines += ["  liveliness_lease_duration:", f"    sec: {lease['sec']}",
-                  f"    nsec: {lease['nsec']}"]
-        lines.append("  avoid_ros_namespace_conventions: "
-                     + ("true" if d["avoid_ros_namespace_conventions"] else "false"))
+        lines += [
+            "  liveliness_lease_duration:",
+            f"    sec: {lease['sec']}",
+            f"    nsec: {lease['nsec']}",
+        ]
+        lines.append(
+            "  avoid_ros_namespace_conventions: "
+            + ("true" if d["avoid_ros_namespace_conventions"] else "false")
+        )
     return "\n".join(lines)
 
 

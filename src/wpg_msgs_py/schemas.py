@@ -32,8 +32,25 @@ SEPARATOR = "=" * 80 + "\n"
 
 #: rosbag2's MSG_FIELD_TYPE_REGEX: the first word of each line (field or constant type).
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-_PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
-                         "uint16", "int32", "uint32", "int64", "uint64", "string", "wstring"})
+_PRIMITIVES = frozenset(
+    {
+        "bool",
+        "byte",
+        "char",
+        "float32",
+        "float64",
+        "int8",
+        "uint8",
+        "int16",
+        "uint16",
+        "int32",
+        "uint32",
+        "int64",
+        "uint64",
+        "string",
+        "wstring",
+    }
+)
 _MAX_DEPTH = 50
 
 
@@ -51,13 +68,14 @@ def _split(type_name: str) -> tuple[str, str, str]:
     raise SchemaError(f"not a ROS message type name: {type_name!r} (expected pkg/msg/Type)")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def share_dirs() -> tuple[Path, ...]:
     """Prefixes' ``share`` directories to search: AMENT_PREFIX_PATH, the venv, the interpreter."""
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     prefixes += [sys.prefix, sys.base_prefix]
     try:  # the prefix the message packages were installed into (site-packages/../../..)
         import std_msgs
+
         prefixes.append(str(Path(std_msgs.__file__).resolve().parents[4]))
     except Exception:  # pragma: no cover - std_msgs is a dependency of rclpy
         pass
@@ -78,7 +96,7 @@ def _find(pkg: str, ns: str, name: str, ext: str) -> Path:
     raise SchemaError(f"no {pkg}/{ns}/{name}{ext} under {searched}")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def msg_file_text(type_name: str) -> str:
     """The text of the ``.msg`` file of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``)."""
     pkg, ns, name = _split(type_name)
@@ -96,7 +114,7 @@ def dependencies(text: str, package: str) -> list[str]:
     return sorted(deps)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def msg_definition(type_name: str) -> str:
     """The concatenated ros2msg definition of ``type_name``, as rosbag2 writes it in MCAP."""
     seen: set[str] = set()
@@ -115,7 +133,7 @@ def msg_definition(type_name: str) -> str:
     return append(type_name, _MAX_DEPTH)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def type_hash(type_name: str) -> str:
     """The RIHS01 type hash of ``type_name`` (rosidl's ``<Type>.json``), or '' if not shipped."""
     pkg, ns, name = _split(type_name)
@@ -131,7 +149,7 @@ def type_hash(type_name: str) -> str:
     return ""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def msg_class(type_name: str) -> type:
     """The rclpy message class of ``type_name`` (e.g. ``sensor_msgs/msg/JointState``)."""
     pkg, ns, name = _split(type_name)

@@ -48,65 +48,136 @@ class Topic:
         return f"{self.name} [{self.type_name}]"
 
 
-GOAL_POSE = Topic("/goal_pose", PoseStamped, GOAL,
-                  "goal pose (x, y, theta) of the mid-stance frame in world (RViz 2D Goal Pose)")
-CMD_VEL = Topic("/cmd_vel", Twist, GOAL,
-                "walk at a velocity (x forward, y left, yaw rate); all zeros: stop")
-FOOTSTEP_GOALS = Topic("/wpg/footstep_goals", PoseArray, GOAL,
-                       "explicit footsteps (sole poses in world) to walk, bypassing the planner")
+GOAL_POSE = Topic(
+    "/goal_pose",
+    PoseStamped,
+    GOAL,
+    "goal pose (x, y, theta) of the mid-stance frame in world (RViz 2D Goal Pose)",
+)
+CMD_VEL = Topic(
+    "/cmd_vel", Twist, GOAL, "walk at a velocity (x forward, y left, yaw rate); all zeros: stop"
+)
+FOOTSTEP_GOALS = Topic(
+    "/wpg/footstep_goals",
+    PoseArray,
+    GOAL,
+    "explicit footsteps (sole poses in world) to walk, bypassing the planner",
+)
 LANDMARK = Topic("/landmark", PointStamped, LATCHED, "the landmark to look at")
 FOOTSTEPS = Topic("/wpg/footsteps", PoseArray, LATCHED, "the footstep plan being executed")
 ZMP_REFERENCE = Topic("/wpg/zmp/reference", PointStamped, STREAM, "sampled ZMP reference")
-ZMP_PREVIEW = Topic("/wpg/zmp/preview", PointStamped, STREAM,
-                    "ZMP of the cart-table model (ZMP_pc)")
+ZMP_PREVIEW = Topic(
+    "/wpg/zmp/preview", PointStamped, STREAM, "ZMP of the cart-table model (ZMP_pc)"
+)
 ZMP_REAL = Topic("/wpg/zmp/real", PointStamped, STREAM, "multibody ZMP of the final motion")
-COM_REFERENCE = Topic("/wpg/com/reference", PointStamped, STREAM,
-                      "CoM from the first preview stage")
+COM_REFERENCE = Topic(
+    "/wpg/com/reference", PointStamped, STREAM, "CoM from the first preview stage"
+)
 COM_CORRECTED = Topic("/wpg/com/corrected", PointStamped, STREAM, "CoM after the second stage")
-BASE_POSE = Topic("/wpg/base_pose", PoseStamped, STREAM,
-                  "pose of base in world that goes with /joint_commands")
-BASE_POSE_MEASURED = Topic("/wpg/base_pose/measured", PoseStamped, STREAM,
-                           "pose of base as measured (simulator truth or robot estimate)")
-JOINT_COMMANDS = Topic("/joint_commands", JointState, STREAM,
-                       "joint angle commands for the robot bridge, every sample")
-JOINT_STATES = Topic("/joint_states", JointState, STREAM,
-                     "measured joint angles, published by nao_hal")
+BASE_POSE = Topic(
+    "/wpg/base_pose", PoseStamped, STREAM, "pose of base in world that goes with /joint_commands"
+)
+BASE_POSE_MEASURED = Topic(
+    "/wpg/base_pose/measured",
+    PoseStamped,
+    STREAM,
+    "pose of base as measured (simulator truth or robot estimate)",
+)
+JOINT_COMMANDS = Topic(
+    "/joint_commands", JointState, STREAM, "joint angle commands for the robot bridge, every sample"
+)
+JOINT_STATES = Topic(
+    "/joint_states", JointState, STREAM, "measured joint angles, published by nao_hal"
+)
 DIAGNOSTICS = Topic("/diagnostics", DiagnosticArray, STREAM, "status and errors of every node")
 #: Not in the contract's table: simulated time, published by nao_hal in lock-step.
 CLOCK_TOPIC = Topic("/clock", Clock, CLOCK, "simulated time (nao_hal, lock-step)")
 
 TOPICS: tuple[Topic, ...] = (
-    GOAL_POSE, CMD_VEL, FOOTSTEP_GOALS, LANDMARK, FOOTSTEPS,
-    ZMP_REFERENCE, ZMP_PREVIEW, ZMP_REAL, COM_REFERENCE, COM_CORRECTED,
-    BASE_POSE, BASE_POSE_MEASURED, JOINT_COMMANDS, JOINT_STATES, DIAGNOSTICS, CLOCK_TOPIC,
+    GOAL_POSE,
+    CMD_VEL,
+    FOOTSTEP_GOALS,
+    LANDMARK,
+    FOOTSTEPS,
+    ZMP_REFERENCE,
+    ZMP_PREVIEW,
+    ZMP_REAL,
+    COM_REFERENCE,
+    COM_CORRECTED,
+    BASE_POSE,
+    BASE_POSE_MEASURED,
+    JOINT_COMMANDS,
+    JOINT_STATES,
+    DIAGNOSTICS,
+    CLOCK_TOPIC,
 )
 
 # Internal topics of the node suite (not in the contract's table; docs/interfaces.md).
-STAGE1_TASKS = Topic("/wpg/stage1/tasks", MultiDOFJointTrajectory, PIPELINE,
-                     "stage-1 task stack of one sample: com, support sole, floating sole")
-STAGE2_TASKS = Topic("/wpg/stage2/tasks", MultiDOFJointTrajectory, PIPELINE,
-                     "stage-2 task stack of one sample (CoM_2 = CoM_1 + dCoM)")
-STAGE1_JOINTS = Topic("/wpg/stage1/joint_positions", JointState, PIPELINE,
-                      "joint angles of the stage-1 PIK")
-STAGE1_BASE = Topic("/wpg/stage1/base_pose", PoseStamped, PIPELINE,
-                    "pose of base in world of the stage-1 PIK")
-GAZE_TARGET = Topic("/wpg/gaze/target", PointStamped, PIPELINE,
-                    "the point the head aims at for one sample (head_tracker)")
-ZMP_REAL_STAGE1 = Topic("/wpg/zmp/real_stage1", PointStamped, PIPELINE,
-                        "multibody ZMP of the stage-1 motion (ZMP_real1)")
-ZMP_MEASURED = Topic("/wpg/zmp/measured", PointStamped, STREAM,
-                     "ZMP measured by the foot sensors (eqs. 2.112-2.115; zmp_estimator)")
+STAGE1_TASKS = Topic(
+    "/wpg/stage1/tasks",
+    MultiDOFJointTrajectory,
+    PIPELINE,
+    "stage-1 task stack of one sample: com, support sole, floating sole",
+)
+STAGE2_TASKS = Topic(
+    "/wpg/stage2/tasks",
+    MultiDOFJointTrajectory,
+    PIPELINE,
+    "stage-2 task stack of one sample (CoM_2 = CoM_1 + dCoM)",
+)
+STAGE1_JOINTS = Topic(
+    "/wpg/stage1/joint_positions", JointState, PIPELINE, "joint angles of the stage-1 PIK"
+)
+STAGE1_BASE = Topic(
+    "/wpg/stage1/base_pose", PoseStamped, PIPELINE, "pose of base in world of the stage-1 PIK"
+)
+GAZE_TARGET = Topic(
+    "/wpg/gaze/target",
+    PointStamped,
+    PIPELINE,
+    "the point the head aims at for one sample (head_tracker)",
+)
+ZMP_REAL_STAGE1 = Topic(
+    "/wpg/zmp/real_stage1",
+    PointStamped,
+    PIPELINE,
+    "multibody ZMP of the stage-1 motion (ZMP_real1)",
+)
+ZMP_MEASURED = Topic(
+    "/wpg/zmp/measured",
+    PointStamped,
+    STREAM,
+    "ZMP measured by the foot sensors (eqs. 2.112-2.115; zmp_estimator)",
+)
 #: An input beyond the contract: obstacles on the floor for footstep_planner (latched, like a map).
-OBSTACLES = Topic("/wpg/obstacles", MarkerArray, LATCHED,
-                  "obstacles on the floor: CYLINDER markers (circles), LINE_STRIP (convex polygons)")
-INTERNAL_TOPICS: tuple[Topic, ...] = (STAGE1_TASKS, STAGE2_TASKS, STAGE1_JOINTS, STAGE1_BASE,
-                                      GAZE_TARGET, ZMP_REAL_STAGE1, ZMP_MEASURED, OBSTACLES)
+OBSTACLES = Topic(
+    "/wpg/obstacles",
+    MarkerArray,
+    LATCHED,
+    "obstacles on the floor: CYLINDER markers (circles), LINE_STRIP (convex polygons)",
+)
+INTERNAL_TOPICS: tuple[Topic, ...] = (
+    STAGE1_TASKS,
+    STAGE2_TASKS,
+    STAGE1_JOINTS,
+    STAGE1_BASE,
+    GAZE_TARGET,
+    ZMP_REAL_STAGE1,
+    ZMP_MEASURED,
+    OBSTACLES,
+)
 
 # What nao_hal measures beyond the joints, when its backend has the sensors (MuJoCo, a robot).
 FSR = Topic("/wpg/fsr", JointState, STREAM, "the 8 raw FSR forces (N) in effort, LoLA order")
-FOOT_WRENCH = {side: Topic(f"/wpg/foot_wrench/{side}", WrenchStamped, STREAM,
-                           f"{side} foot load from its FSRs, {side[0]}_sole frame")
-               for side in ("left", "right")}
+FOOT_WRENCH = {
+    side: Topic(
+        f"/wpg/foot_wrench/{side}",
+        WrenchStamped,
+        STREAM,
+        f"{side} foot load from its FSRs, {side[0]}_sole frame",
+    )
+    for side in ("left", "right")
+}
 IMU = Topic("/imu", Imu, STREAM, "torso IMU")
 SENSOR_TOPICS: tuple[Topic, ...] = (FSR, *FOOT_WRENCH.values(), IMU)
 

@@ -71,21 +71,28 @@ from .nullspace import NullspaceSolver
 from .qp import CascadeQPSolver
 from .tasks import TaskStack, error_dict, support_polygon, yaw_pitch  # noqa: F401 (re-export)
 
-STALL_AFTER = 8     # steps in a row without a new lowest error: stalled
-BACKTRACK = 6       # step halvings at most when a step would enter the security distance
+STALL_AFTER = 8  # steps in a row without a new lowest error: stalled
+BACKTRACK = 6  # step halvings at most when a step would enter the security distance
 
-__all__ = ["IKTargets", "IKResult", "PrioritizedIK", "initial_configuration", "crouched_guess",
-           "yaw_pitch", "support_polygon"]
+__all__ = [
+    "IKTargets",
+    "IKResult",
+    "PrioritizedIK",
+    "initial_configuration",
+    "crouched_guess",
+    "yaw_pitch",
+    "support_polygon",
+]
 
 
 @dataclass
 class IKTargets:
     """Targets of one sample (world frame)."""
 
-    com: np.ndarray                      # (3,) whole-body CoM
-    support_side: str                    # 'left' | 'right': priority-2 foot (Table 4-2)
-    feet: dict[str, pin.SE3]             # sole poses, 'left' and 'right'
-    gaze: tuple[float, float]            # head-frame ZYX (yaw, pitch), eq. 3.19
+    com: np.ndarray  # (3,) whole-body CoM
+    support_side: str  # 'left' | 'right': priority-2 foot (Table 4-2)
+    feet: dict[str, pin.SE3]  # sole poses, 'left' and 'right'
+    gaze: tuple[float, float]  # head-frame ZYX (yaw, pitch), eq. 3.19
 
 
 @dataclass
@@ -93,8 +100,8 @@ class IKResult:
     q: np.ndarray
     iterations: int
     converged: bool
-    task_errors_sq: np.ndarray | None = None    # squared task error norms (tasks.ERROR_NAMES)
-    posture_ref: np.ndarray | None = None       # the posture reference of the solve
+    task_errors_sq: np.ndarray | None = None  # squared task error norms (tasks.ERROR_NAMES)
+    posture_ref: np.ndarray | None = None  # the posture reference of the solve
 
     @cached_property
     def errors(self) -> dict[str, float]:
@@ -106,8 +113,13 @@ class IKResult:
 class PrioritizedIK:
     """The stack of Table 4-2 (plus posture) on the free-flyer model, two solvers."""
 
-    def __init__(self, nao: NaoModel, params: IKParams | None = None, solver: str | None = None,
-                 posture: np.ndarray | None = None):
+    def __init__(
+        self,
+        nao: NaoModel,
+        params: IKParams | None = None,
+        solver: str | None = None,
+        posture: np.ndarray | None = None,
+    ):
         self.nao = nao
         self.params = params if params is not None else IKParams()
         p = self.params
@@ -117,19 +129,28 @@ class PrioritizedIK:
         self.collision: SelfCollision | None
         self.solver: CascadeQPSolver | NullspaceSolver
         if self.solver_name == "qp":
-            self.collision = SelfCollision(nao, p.collision_security, p.collision_influence,
-                                           p.collision_gain)
+            self.collision = SelfCollision(
+                nao, p.collision_security, p.collision_influence, p.collision_gain
+            )
             n_soft = max(8, self.collision.n_pairs)
             self.solver = CascadeQPSolver(
-                nv, nj, p.regularization, nao.hip_coupling_row[None] if coupled else None,
-                max_soft=n_soft, max_hard=8 + self.collision.n_pairs,
-                adaptive=p.adaptive_damping)
+                nv,
+                nj,
+                p.regularization,
+                nao.hip_coupling_row[None] if coupled else None,
+                max_soft=n_soft,
+                max_hard=8 + self.collision.n_pairs,
+                adaptive=p.adaptive_damping,
+            )
         elif self.solver_name == "nullspace":
             self.collision = None
             self.solver = NullspaceSolver(
-                nv, nj, p.damping * p.damping_scale,
+                nv,
+                nj,
+                p.damping * p.damping_scale,
                 (nao.v_index("RHipYawPitch"), nao.v_index("LHipYawPitch")) if coupled else None,
-                adaptive=p.adaptive_damping)
+                adaptive=p.adaptive_damping,
+            )
         else:
             raise ValueError(f"solver must be 'qp' or 'nullspace', got {self.solver_name!r}")
         self.stack = TaskStack(nao, p, self.collision)
@@ -143,9 +164,15 @@ class PrioritizedIK:
         q_ref = np.asarray(q_ref, dtype=float)
         self.stack.q_ref = (q_ref[7:] if q_ref.shape == (self.nao.model.nq,) else q_ref).copy()
 
-    def solve(self, q0: np.ndarray, targets: IKTargets, gain: float | None = None,
-              try_max: int | None = None, velocity_dt: float | None = None,
-              steps: int = 0) -> IKResult:
+    def solve(
+        self,
+        q0: np.ndarray,
+        targets: IKTargets,
+        gain: float | None = None,
+        try_max: int | None = None,
+        velocity_dt: float | None = None,
+        steps: int = 0,
+    ) -> IKResult:
         """Iterate the stack from ``q0`` (warm start: the previous sample's solution).
 
         ``velocity_dt`` (default ``params.velocity_dt``): the joints move at most
@@ -170,13 +197,13 @@ class PrioritizedIK:
         stack.set_start(q, velocity_dt)
         coupled = nao.couple_hip_yaw_pitch
         best = np.inf
-        prev_sq = None                # squared errors before the last step (norm: if tested)
+        prev_sq = None  # squared errors before the last step (norm: if tested)
         since_best = 0
         k = 0
         stack.update(q, gain)
         while True:
             if k < steps:
-                pass                          # fixed steps: no branch on the error
+                pass  # fixed steps: no branch on the error
             elif stack.converged(scale) and (k > 0 or stack.total_error <= p.step_tolerance):
                 converged = True
                 break
@@ -187,8 +214,11 @@ class PrioritizedIK:
                 else:
                     since_best += 1
                 prev = np.inf if prev_sq is None else math.sqrt(prev_sq.sum())
-                if (k >= max(try_max, steps) or abs(prev - E) < p.cvd_tol     # seed's cvdTol
-                        or since_best >= STALL_AFTER):                        # no progress
+                if (
+                    k >= max(try_max, steps)
+                    or abs(prev - E) < p.cvd_tol  # seed's cvdTol
+                    or since_best >= STALL_AFTER
+                ):  # no progress
                     converged = False
                     break
             prev_sq = stack._sq
@@ -196,14 +226,14 @@ class PrioritizedIK:
             if np.count_nonzero(np.isfinite(x)) != len(x):
                 converged = False
                 break
-            if coupled:                       # level 0, to the last bit: same rate, same angle
+            if coupled:  # level 0, to the last bit: same rate, same angle
                 r, l = self._hips_v
                 x[r] = x[l] = 0.5 * (x[r] + x[l])
             d_prev = stack.min_distance
             alpha = gain
-            lo, hi = stack.bounds                                # QP round-off (1e-9) only
+            lo, hi = stack.bounds  # QP round-off (1e-9) only
             for _ in range(BACKTRACK):
-                q_new = pin.integrate(model, q, x if alpha == 1.0 else alpha * x)   # eq. 2.50
+                q_new = pin.integrate(model, q, x if alpha == 1.0 else alpha * x)  # eq. 2.50
                 joints = q_new[7:]
                 np.minimum(np.maximum(joints, lo, out=joints), hi, out=joints)
                 if coupled:
@@ -212,11 +242,16 @@ class PrioritizedIK:
                 d = stack.min_distance
                 if d >= p.collision_security or d >= d_prev:
                     break
-                alpha *= 0.5          # the step jumped into d_s: shorten it (see docstring)
+                alpha *= 0.5  # the step jumped into d_s: shorten it (see docstring)
             q = q_new
             k += 1
-        return IKResult(q=q, iterations=k, converged=converged, task_errors_sq=stack._sq,
-                        posture_ref=stack.q_ref)
+        return IKResult(
+            q=q,
+            iterations=k,
+            converged=converged,
+            task_errors_sq=stack._sq,
+            posture_ref=stack.q_ref,
+        )
 
 
 def crouched_guess(nao: NaoModel, feet: dict[str, pin.SE3] | None = None) -> np.ndarray:
@@ -244,17 +279,25 @@ def crouched_guess(nao: NaoModel, feet: dict[str, pin.SE3] | None = None) -> np.
     pin.framesForwardKinematics(nao.model, data, q)
     soles = [data.oMf[nao.frame_id[f]].translation for f in ("l_sole", "r_sole")]
     mid = 0.5 * (soles[0] + soles[1])
-    yaw = np.arctan2(*np.sum([[feet[s].rotation[1, 0], feet[s].rotation[0, 0]]
-                              for s in ("left", "right")], axis=0))
+    yaw = np.arctan2(
+        *np.sum(
+            [[feet[s].rotation[1, 0], feet[s].rotation[0, 0]] for s in ("left", "right")], axis=0
+        )
+    )
     target_mid = 0.5 * (feet["left"].translation + feet["right"].translation)
     R = pin.utils.rpyToMatrix(0.0, 0.0, yaw)
     base = pin.SE3(R, target_mid - R @ mid)
     return nao.configuration(base, joints)
 
 
-def initial_configuration(nao: NaoModel, com_height: float, feet: dict[str, pin.SE3],
-                          gaze: tuple[float, float] | None = None,
-                          params: IKParams | None = None, solver: str | None = None) -> np.ndarray:
+def initial_configuration(
+    nao: NaoModel,
+    com_height: float,
+    feet: dict[str, pin.SE3],
+    gaze: tuple[float, float] | None = None,
+    params: IKParams | None = None,
+    solver: str | None = None,
+) -> np.ndarray:
     """Initial stance: both soles on their targets, CoM at (feet midpoint xy, com_height).
 
     From ``crouched_guess``, with the seed's gain cvG and up to ``try_max`` iterations; the
@@ -264,12 +307,20 @@ def initial_configuration(nao: NaoModel, com_height: float, feet: dict[str, pin.
     q = crouched_guess(nao, feet)
     ik = PrioritizedIK(nao, params, solver=solver, posture=q)
     mid = 0.5 * (feet["left"].translation + feet["right"].translation)
-    yaw = np.arctan2(*np.sum([[feet[s].rotation[1, 0], feet[s].rotation[0, 0]]
-                              for s in ("left", "right")], axis=0))
-    targets = IKTargets(com=np.array([mid[0], mid[1], com_height]), support_side="right",
-                        feet=feet, gaze=gaze if gaze is not None else (float(yaw), 0.0))
-    res = ik.solve(q, targets, gain=params.cv_gain, try_max=max(params.try_max, 200),
-                   velocity_dt=0.0)
+    yaw = np.arctan2(
+        *np.sum(
+            [[feet[s].rotation[1, 0], feet[s].rotation[0, 0]] for s in ("left", "right")], axis=0
+        )
+    )
+    targets = IKTargets(
+        com=np.array([mid[0], mid[1], com_height]),
+        support_side="right",
+        feet=feet,
+        gaze=gaze if gaze is not None else (float(yaw), 0.0),
+    )
+    res = ik.solve(
+        q, targets, gain=params.cv_gain, try_max=max(params.try_max, 200), velocity_dt=0.0
+    )
     if not res.converged:
         raise RuntimeError(f"initial_configuration did not converge: {res.errors}")
     return res.q

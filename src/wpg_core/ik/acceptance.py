@@ -24,8 +24,13 @@ class Accuracy:
         for task, err in errors.items():
             if task == "posture":
                 continue
-            limit = (self.gaze if task == "gaze" else self.orientation
-                     if task.endswith("orientation") else self.position)
+            limit = (
+                self.gaze
+                if task == "gaze"
+                else self.orientation
+                if task.endswith("orientation")
+                else self.position
+            )
             if not err <= limit:
                 return False
         return True

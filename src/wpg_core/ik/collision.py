@@ -36,7 +36,7 @@ class CapsuleSpec:
     """A capsule on joint ``joint``: segment a -> b in the joint frame, radius r."""
 
     name: str
-    joint: str | None          # None: the base (free-flyer joint)
+    joint: str | None  # None: the base (free-flyer joint)
     a: tuple[float, float, float]
     b: tuple[float, float, float]
     radius: float
@@ -58,16 +58,21 @@ def nao_capsules(nao: NaoModel) -> list[CapsuleSpec]:
     for side, s in (("R", -1.0), ("L", 1.0)):
         tibia = _body(nao, f"{side}Tibia").end_point
         thigh = _body(nao, f"{side}Thigh").end_point
-        ankle = _body(nao, "r_ankle" if side == "R" else "l_ankle").end_point   # sole point
+        ankle = _body(nao, "r_ankle" if side == "R" else "l_ankle").end_point  # sole point
         forearm = _body(nao, f"{side}ForeArm").end_point
         r_foot = 0.03
-        y_c = s * 0.5 * (sole.outer - sole.inner)           # sole rectangle centre, outward
-        z_f = ankle[2] + 0.02                               # axis 2 cm above the sole
+        y_c = s * 0.5 * (sole.outer - sole.inner)  # sole rectangle centre, outward
+        z_f = ankle[2] + 0.02  # axis 2 cm above the sole
         specs += [
             CapsuleSpec(f"{side}Tibia", f"{side}KneePitch", (0, 0, 0), tuple(tibia), 0.025),
             CapsuleSpec(f"{side}Thigh", f"{side}HipPitch", (0, 0, 0), tuple(thigh), 0.025),
-            CapsuleSpec(f"{side}Foot", f"{side}AnkleRoll",
-                        (-sole.back + 0.02, y_c, z_f), (sole.front - 0.03, y_c, z_f), r_foot),
+            CapsuleSpec(
+                f"{side}Foot",
+                f"{side}AnkleRoll",
+                (-sole.back + 0.02, y_c, z_f),
+                (sole.front - 0.03, y_c, z_f),
+                r_foot,
+            ),
             CapsuleSpec(f"{side}ForeArm", f"{side}ElbowRoll", (0, 0, 0), tuple(forearm), 0.015),
         ]
     specs.append(CapsuleSpec("Torso", None, (-0.01, 0, -0.03), (-0.01, 0, 0.11), 0.04))
@@ -76,8 +81,14 @@ def nao_capsules(nao: NaoModel) -> list[CapsuleSpec]:
 
 #: Pairs checked (Table 4-2 level 2: legs against each other, forearms against torso/thighs).
 DEFAULT_PAIRS = (
-    ("RTibia", "LTibia"), ("RFoot", "LFoot"), ("RTibia", "LFoot"), ("LTibia", "RFoot"),
-    ("RForeArm", "Torso"), ("LForeArm", "Torso"), ("RForeArm", "RThigh"), ("LForeArm", "LThigh"),
+    ("RTibia", "LTibia"),
+    ("RFoot", "LFoot"),
+    ("RTibia", "LFoot"),
+    ("LTibia", "RFoot"),
+    ("RForeArm", "Torso"),
+    ("LForeArm", "Torso"),
+    ("RForeArm", "RThigh"),
+    ("LForeArm", "LThigh"),
 )
 
 
@@ -89,8 +100,15 @@ class SelfCollision:
     GJK for capsules); only the closest pair's distance is read back unless it is within d_i.
     """
 
-    def __init__(self, nao: NaoModel, security: float, influence: float, gain: float,
-                 specs: list[CapsuleSpec] | None = None, pairs=DEFAULT_PAIRS):
+    def __init__(
+        self,
+        nao: NaoModel,
+        security: float,
+        influence: float,
+        gain: float,
+        specs: list[CapsuleSpec] | None = None,
+        pairs=DEFAULT_PAIRS,
+    ):
         if not 0.0 <= security < influence:
             raise ValueError("collision distances need 0 <= d_s < d_i (eq. 3.6)")
         self.model = nao.model
@@ -104,15 +122,20 @@ class SelfCollision:
             length = float(np.linalg.norm(b - a))
             R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), (b - a) / length)
             joint = 1 if spec.joint is None else int(self.model.getJointId(spec.joint))
-            obj = pin.GeometryObject(spec.name, joint, pin.SE3(R.matrix(), 0.5 * (a + b)),
-                                     coal.Capsule(spec.radius, length))   # axis = local z
+            obj = pin.GeometryObject(
+                spec.name,
+                joint,
+                pin.SE3(R.matrix(), 0.5 * (a + b)),
+                coal.Capsule(spec.radius, length),
+            )  # axis = local z
             index[spec.name] = self.geometry.addGeometryObject(obj)
         self.pair_names = tuple(pairs)
         for p, q in pairs:
             self.geometry.addCollisionPair(pin.CollisionPair(index[p], index[q]))
         self.pairs = np.array([(index[p], index[q]) for p, q in pairs], dtype=int)
-        self._joint = [int(self.geometry.geometryObjects[int(k)].parentJoint)
-                       for k in self.pairs.ravel()]
+        self._joint = [
+            int(self.geometry.geometryObjects[int(k)].parentJoint) for k in self.pairs.ravel()
+        ]
         self.n_pairs = len(self.pairs)
         self.geometry_data = pin.GeometryData(self.geometry)
         self.min_distance = np.inf
@@ -156,8 +179,10 @@ class SelfCollision:
             if dist >= self.d_i:
                 continue
             p1, p2 = res.getNearestPoint1(), res.getNearestPoint2()
-            n = -res.normal                          # coal: from O_1 to O_2; eq. 3.7: 2 -> 1
-            C.append(self._normal_row(data, self._joint[2 * k + 1], p2, n)     # -n^T J_rel
-                     - self._normal_row(data, self._joint[2 * k], p1, n))
-            d.append(self.xi * (dist - self.d_s) / (self.d_i - self.d_s))   # eq. 3.9
+            n = -res.normal  # coal: from O_1 to O_2; eq. 3.7: 2 -> 1
+            C.append(
+                self._normal_row(data, self._joint[2 * k + 1], p2, n)  # -n^T J_rel
+                - self._normal_row(data, self._joint[2 * k], p1, n)
+            )
+            d.append(self.xi * (dist - self.d_s) / (self.d_i - self.d_s))  # eq. 3.9
         return np.array(C), np.array(d)

@@ -38,8 +38,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import lapack
 
-
-SV_TOL = 1.0e-9          # singular values below this are zero (the rank r of eq. 2.59)
+SV_TOL = 1.0e-9  # singular values below this are zero (the rank r of eq. 2.59)
 
 
 def damped_pinv(J: np.ndarray, lam: float) -> tuple[np.ndarray, np.ndarray]:
@@ -57,12 +56,18 @@ class NullspaceSolver:
 
     name = "nullspace"
 
-    def __init__(self, nv: int, n_joints: int, damping: float, coupled: tuple[int, int] | None,
-                 adaptive: bool = True):
+    def __init__(
+        self,
+        nv: int,
+        n_joints: int,
+        damping: float,
+        coupled: tuple[int, int] | None,
+        adaptive: bool = True,
+    ):
         self.nv, self.nj = nv, n_joints
         self.lam = damping
         self.adaptive = 1.0 if adaptive else 0.0
-        self.coupled = coupled            # (v index of RHipYawPitch, of LHipYawPitch) or None
+        self.coupled = coupled  # (v index of RHipYawPitch, of LHipYawPitch) or None
 
     def _first_projector(self, free: np.ndarray) -> np.ndarray:
         """P_1: projector onto {x_blocked = 0} (and x_L = x_R if the hips are coupled)."""
@@ -80,14 +85,14 @@ class NullspaceSolver:
         for _ in range(self.nj + 1):
             P = self._first_projector(free)
             x = x_fixed.copy()
-            for level in stack.levels:                               # Alg. 2.4 lines 10-17
+            for level in stack.levels:  # Alg. 2.4 lines 10-17
                 Jh = level.A @ P
-                lam = np.sqrt(self.lam ** 2 + self.adaptive * (level.b @ level.b))
+                lam = np.sqrt(self.lam**2 + self.adaptive * (level.b @ level.b))
                 Jp, Vr = damped_pinv(Jh, lam)
                 x += Jp @ (level.b - level.A @ x)
-                P -= Vr.T @ Vr                     # exact J^# J^ (see module docstring)
+                P -= Vr.T @ Vr  # exact J^# J^ (see module docstring)
             xj = x[6:]
-            over = free[6:] & ((xj > hi) | (xj < lo))                # lines 21-22
+            over = free[6:] & ((xj > hi) | (xj < lo))  # lines 21-22
             if not over.any():
                 return x
             if self.coupled is not None:
@@ -95,6 +100,6 @@ class NullspaceSolver:
                 if over[r] or over[l]:
                     over[r] = over[l] = True
                     xj[l] = xj[r] = 0.5 * (xj[l] + xj[r])
-            x_fixed[6:][over] = np.clip(xj, lo, hi)[over]            # line 24
-            free[6:][over] = False                                   # lines 25-26
+            x_fixed[6:][over] = np.clip(xj, lo, hi)[over]  # line 24
+            free[6:][over] = False  # lines 25-26
         return x

@@ -51,9 +51,9 @@ from scipy.linalg import lapack
 
 INF = 1.0e20
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-FEAS_TOL = 1.0e-9         # inequality violation accepted in the unconstrained shortcut
-RANK_TOL = 1.0e-9         # |R_kk| below this: a row adds no constraint (redundant)
-FAST_RANK_TOL = 1.0e-6    # one-pass QR only if every task row is this far from dependent
+FEAS_TOL = 1.0e-9  # inequality violation accepted in the unconstrained shortcut
+RANK_TOL = 1.0e-9  # |R_kk| below this: a row adds no constraint (redundant)
+FAST_RANK_TOL = 1.0e-6  # one-pass QR only if every task row is this far from dependent
 
 
 def damped_least_squares(B: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray:
@@ -67,8 +67,9 @@ def damped_least_squares(B: np.ndarray, r: np.ndarray, lam: float) -> np.ndarray
         u, info = lapack.dposv(B.T @ B + lam * np.eye(n), B.T @ r)[1:]
         if info == 0:
             return u
-    return np.linalg.lstsq(np.vstack([B, np.sqrt(lam) * np.eye(n)]),
-                           np.concatenate([r, np.zeros(n)]), rcond=None)[0]
+    return np.linalg.lstsq(
+        np.vstack([B, np.sqrt(lam) * np.eye(n)]), np.concatenate([r, np.zeros(n)]), rcond=None
+    )[0]
 
 
 def null_basis(M: np.ndarray) -> np.ndarray:
@@ -91,15 +92,23 @@ class CascadeQPSolver:
 
     name = "qp"
 
-    def __init__(self, nv: int, n_joints: int, regularization: float,
-                 coupling: np.ndarray | None, max_soft: int, max_hard: int,
-                 eps: float = 1.0e-9, adaptive: bool = True):
+    def __init__(
+        self,
+        nv: int,
+        n_joints: int,
+        regularization: float,
+        coupling: np.ndarray | None,
+        max_soft: int,
+        max_hard: int,
+        eps: float = 1.0e-9,
+        adaptive: bool = True,
+    ):
         self.nv, self.nj = nv, n_joints
         self.lam = regularization
-        self.adaptive = 1.0 if adaptive else 0.0      # lambda_i = lambda + ||e_i||^2
-        self.Z0 = null_basis(coupling) if coupling is not None else np.eye(nv)   # level 0
-        self.S = max_soft                       # slack variables of one level at most
-        self.R = max_hard + max_soft            # general inequality rows at most
+        self.adaptive = 1.0 if adaptive else 0.0  # lambda_i = lambda + ||e_i||^2
+        self.Z0 = null_basis(coupling) if coupling is not None else np.eye(nv)  # level 0
+        self.S = max_soft  # slack variables of one level at most
+        self.R = max_hard + max_soft  # general inequality rows at most
         self.n = nv + self.S
         self.n_in = n_joints + self.R
         self.eps = eps
@@ -110,10 +119,11 @@ class CascadeQPSolver:
         self._C = np.zeros((self.n_in, self.n))
         self._l = np.full(self.n_in, -INF)
         self._u = np.full(self.n_in, INF)
-        self.qp_solves = 0                      # statistics: how often a QP was needed
+        self.qp_solves = 0  # statistics: how often a QP was needed
         # one-pass path: [coupling rows; the 17 task rows] in a C buffer (M.T is Fortran), and
         # every work array of ``_fast_step`` with its views made once
         from .tasks import N_TASK_ROWS, ROWS
+
         self.k0 = k0 = 0 if coupling is None else len(coupling)
         nt = N_TASK_ROWS
         self.m = m = k0 + nt
@@ -127,37 +137,40 @@ class CascadeQPSolver:
         # R_ii^T blocks of L = R^T on the diagonal: upper triangle of R, level blocks only
         self._upper = np.triu(np.ones((nt, nt)))
         self._block_upper = self._upper * blockdiag
-        groups = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0],
-                           [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-        row_level = np.concatenate([np.full(r.stop - r.start, b)
-                                    for b, r in enumerate(ROWS.values())])
+        groups = np.array(
+            [[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+            float,
+        )
+        row_level = np.concatenate(
+            [np.full(r.stop - r.start, b) for b, r in enumerate(ROWS.values())]
+        )
         # lambda_i of every task row from the squared error norms (com, sup p, sup R, ...)
         self._sq_to_rows = self.adaptive * groups[:, row_level]
         self._lam_rows = np.zeros(nt)
         self._K = np.zeros((nt, nt))
-        self._K_diag = self._K.reshape(-1)[::nt + 1]
+        self._K_diag = self._K.reshape(-1)[:: nt + 1]
         self._Lt = np.zeros((nt, nt))
         self._LbdT = np.zeros((nt, nt), order="F")
         self._rhs = np.zeros(nt)
         self._y = np.zeros((m, 1))
         self._mask = np.zeros((m, 4))
         for c, r in enumerate(ROWS.values()):
-            self._mask[:k0 + r.stop, c] = 1.0
+            self._mask[: k0 + r.stop, c] = 1.0
         self._my = np.zeros((m, 4))
         self._Q = np.zeros((nv, nv), order="F")
-        self._Q_task = self._Q[:, :m]                 # range of M^T
-        self._Q_null = self._Q[:, m:]                 # null(M): the posture level's space
-        self._B = self._Q_null[6:]                    # posture rows A = [0 I] times Q_null
+        self._Q_task = self._Q[:, :m]  # range of M^T
+        self._Q_null = self._Q[:, m:]  # null(M): the posture level's space
+        self._B = self._Q_null[6:]  # posture rows A = [0 I] times Q_null
         self._BT = self._B.T
         self._G = np.zeros((nv - m, nv - m), order="F")
-        self._G_diag = self._G.reshape(-1, order="F")[::nv - m + 1]
-        self._X = np.zeros((nv, 5), order="F")        # x after levels 1..4 and posture
+        self._G_diag = self._G.reshape(-1, order="F")[:: nv - m + 1]
+        self._X = np.zeros((nv, 5), order="F")  # x after levels 1..4 and posture
         self._X4 = self._X[:, :4]
         self._x4 = self._X[:, 3]
         self._x4_joints = self._x4[6:]
         self._x = self._X[:, 4]
         self._X_joints = self._X[6:]
-        self._X_below = self._X[:, 1:]                # after levels 2.. (collision: level 2)
+        self._X_below = self._X[:, 1:]  # after levels 2.. (collision: level 2)
         self._r_post = np.zeros(n_joints)
         self._rhs_post = np.zeros(nv - m)
 
@@ -168,10 +181,11 @@ class CascadeQPSolver:
             qp.settings.eps_abs = self.eps
             qp.settings.eps_rel = 0.0
             qp.settings.verbose = False
-            qp.settings.max_iter = 200          # warm-started levels take 2-40 iterations
+            qp.settings.max_iter = 200  # warm-started levels take 2-40 iterations
             qp.settings.max_iter_in = 200
-            qp.settings.initial_guess = \
+            qp.settings.initial_guess = (
                 proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            )
             qp.init(self._H, self._g, None, None, self._C, self._l, self._u)
             self._qps[level] = qp
         return qp
@@ -190,27 +204,27 @@ class CascadeQPSolver:
         C[:] = 0.0
         l[:] = -INF
         u[:] = INF
-        C[:nj, :nv] = Zp[6:]                                        # eq. 3.5
-        l[:nj] = np.minimum(box[0] - x[6:], 0.0)     # x_prev itself always feasible
+        C[:nj, :nv] = Zp[6:]  # eq. 3.5
+        l[:nj] = np.minimum(box[0] - x[6:], 0.0)  # x_prev itself always feasible
         u[:nj] = np.maximum(box[1] - x[6:], 0.0)
         row = nj
         if Ch is not None:
             k = len(dh)
-            C[row:row + k, :nv] = Ch @ Zp                           # Cbar x <= dbar
-            u[row:row + k] = np.maximum(dh - Ch @ x, 0.0)
+            C[row : row + k, :nv] = Ch @ Zp  # Cbar x <= dbar
+            u[row : row + k] = np.maximum(dh - Ch @ x, 0.0)
             row += k
         if Cs is not None:
             k = len(ds)
-            C[row:row + k, :nv] = Cs @ Zp                           # C_i x - w <= d_i
-            C[row:row + k, nv:nv + k] = -np.eye(k)
-            u[row:row + k] = ds - Cs @ x
+            C[row : row + k, :nv] = Cs @ Zp  # C_i x - w <= d_i
+            C[row : row + k, nv : nv + k] = -np.eye(k)
+            u[row : row + k] = ds - Cs @ x
         qp = self._qp(i)
         qp.update(H=H, g=g, C=C, l=l, u=u)
         qp.solve()
         self.qp_solves += 1
         z = qp.results.x[:nv]
         if qp.results.info.status != SOLVED or not np.all(np.isfinite(z)):
-            return x                  # keep the previous level's point (feasible for Cbar)
+            return x  # keep the previous level's point (feasible for Cbar)
         return x + Zp @ z
 
     def step(self, stack, fast: bool = True) -> np.ndarray:
@@ -222,8 +236,8 @@ class CascadeQPSolver:
                 return x
         C_bal, d_bal, C_col, d_col = ineq
         levels = stack.levels
-        levels[0].C, levels[0].d = C_bal, d_bal             # balance: level 1 (eq. 3.12)
-        levels[1].C, levels[1].d = C_col, d_col             # self-collision: level 2 (eq. 3.9)
+        levels[0].C, levels[0].d = C_bal, d_bal  # balance: level 1 (eq. 3.12)
+        levels[1].C, levels[1].d = C_col, d_col  # self-collision: level 2 (eq. 3.9)
         return self._cascade(levels, stack.box)
 
     def _fast_step(self, stack, C_bal, d_bal, C_col, d_col):
@@ -251,10 +265,10 @@ class CascadeQPSolver:
         # solved by one LAPACK call (L = R^T on the task rows: Lbd^T = blockdiag(R_ii)).
         Rt = R[k0:, k0:]
         Lt, LbdT, K = self._Lt, self._LbdT, self._K
-        np.multiply(Rt, self._upper, out=Lt)                          # L^T
+        np.multiply(Rt, self._upper, out=Lt)  # L^T
         np.multiply(Rt, self._block_upper, out=LbdT)
         np.matmul(LbdT, Lt.T, out=K)
-        np.dot(stack._sq, self._sq_to_rows, out=self._lam_rows)      # ||e_i||^2 per row
+        np.dot(stack._sq, self._sq_to_rows, out=self._lam_rows)  # ||e_i||^2 per row
         self._lam_rows += self.lam
         self._K_diag += self._lam_rows
         np.matmul(LbdT, stack.e, out=self._rhs)
@@ -264,14 +278,14 @@ class CascadeQPSolver:
         self._y[k0:, 0] = y
         Q = self._Q
         self._Q_task[:] = qr
-        W, _, info = lapack.dorgqr(Q, tau, overwrite_a=1)           # nv x nv, orthonormal
+        W, _, info = lapack.dorgqr(Q, tau, overwrite_a=1)  # nv x nv, orthonormal
         if info != 0:
             return None
-        if W is not Q:                    # (in place on a Fortran buffer; else copy it back)
+        if W is not Q:  # (in place on a Fortran buffer; else copy it back)
             Q[:] = W
         np.multiply(self._mask, self._y, out=self._my)
-        np.matmul(self._Q_task, self._my, out=self._X4)              # x after levels 1..4
-        e_post = stack.e_post                                       # posture: A = [0 I]
+        np.matmul(self._Q_task, self._my, out=self._X4)  # x after levels 1..4
+        e_post = stack.e_post  # posture: A = [0 I]
         G = self._G
         np.matmul(self._BT, self._B, out=G)
         self._G_diag += self.lam + self.adaptive * float(e_post @ e_post)
@@ -286,15 +300,20 @@ class CascadeQPSolver:
         X = self._X
         lo, hi = stack.box
         J = self._X_joints
-        n = J.size                       # (count_nonzero == size: .all() without its wrapper)
-        if (np.count_nonzero(J >= lo[:, None] - FEAS_TOL) != n
-                or np.count_nonzero(J <= hi[:, None] + FEAS_TOL) != n):
+        n = J.size  # (count_nonzero == size: .all() without its wrapper)
+        if (
+            np.count_nonzero(J >= lo[:, None] - FEAS_TOL) != n
+            or np.count_nonzero(J <= hi[:, None] + FEAS_TOL) != n
+        ):
             return None
-        if C_bal is not None and (np.count_nonzero(C_bal @ X <= d_bal[:, None] + FEAS_TOL)
-                                  != len(d_bal) * X.shape[1]):
+        if C_bal is not None and (
+            np.count_nonzero(C_bal @ X <= d_bal[:, None] + FEAS_TOL) != len(d_bal) * X.shape[1]
+        ):
             return None
-        if C_col is not None and (np.count_nonzero(C_col @ self._X_below <= d_col[:, None]
-                                                   + FEAS_TOL) != len(d_col) * (X.shape[1] - 1)):
+        if C_col is not None and (
+            np.count_nonzero(C_col @ self._X_below <= d_col[:, None] + FEAS_TOL)
+            != len(d_col) * (X.shape[1] - 1)
+        ):
             return None
         return x.copy()
 
@@ -304,40 +323,40 @@ class CascadeQPSolver:
         lo, hi = box
         x = np.zeros(nv)
         Z = self.Z0
-        orthogonal = True           # x is orthogonal to range(Z) (no QP changed the min-norm x)
-        Ch = dh = None              # Cbar, dbar
+        orthogonal = True  # x is orthogonal to range(Z) (no QP changed the min-norm x)
+        Ch = dh = None  # Cbar, dbar
         last = len(levels) - 1
         for i, level in enumerate(levels):
             if Z.shape[1] == 0:
                 break
             A, b, Cs, ds = level.A, level.b, level.C, level.d
-            lam = self.lam + self.adaptive * (b @ b)    # Levenberg-Marquardt (docstring)
+            lam = self.lam + self.adaptive * (b @ b)  # Levenberg-Marquardt (docstring)
             B = A @ Z
             rhs = b - A @ x
             if orthogonal:
                 z = damped_least_squares(B, rhs, lam)
-            else:                                   # 1/2 lam ||x_prev + Z z||^2 term
+            else:  # 1/2 lam ||x_prev + Z z||^2 term
                 s = Z.T @ x
                 z = damped_least_squares(B, rhs + B @ s, lam) - s
             x_new = x + Z @ z
             xj = x_new[6:]
             ok = bool(np.all(xj >= lo - FEAS_TOL) and np.all(xj <= hi + FEAS_TOL))
-            if ok and Ch is not None and dh is not None:     # (set together)
+            if ok and Ch is not None and dh is not None:  # (set together)
                 ok = bool(np.all(Ch @ x_new <= dh + FEAS_TOL))
             if ok and Cs is not None:
                 ok = bool(np.all(Cs @ x_new <= ds + FEAS_TOL))
-            if not ok:                              # an inequality binds: eq. 2.79 by proxsuite
+            if not ok:  # an inequality binds: eq. 2.79 by proxsuite
                 x_new = self._solve_qp(i, A, b, x, Z, (lo, hi), Ch, dh, Cs, ds, lam)
                 orthogonal = False
             x = x_new
             M = A
-            if Cs is not None:                      # Alg. 2.5 lines 7-13
+            if Cs is not None:  # Alg. 2.5 lines 7-13
                 sat = Cs @ x <= ds + 1.0e-7
                 if sat.any():
                     Ch = Cs[sat] if Ch is None else np.vstack([Ch, Cs[sat]])
                     dh = ds[sat] if dh is None else np.concatenate([dh, ds[sat]])
                 if not sat.all():
-                    M = np.vstack([A, Cs[~sat]])    # violated: kept at their reached value
+                    M = np.vstack([A, Cs[~sat]])  # violated: kept at their reached value
             if i < last:
-                Z = Z @ null_basis(M @ Z)           # eq. 2.80 as a null-space basis
+                Z = Z @ null_basis(M @ Z)  # eq. 2.80 as a null-space basis
         return x

@@ -50,21 +50,29 @@ SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
 
 def yaw_pitch(R: np.ndarray) -> tuple[float, float]:
     """ZYX yaw psi and pitch theta of a rotation matrix, R = Rz(psi) Ry(theta) Rx(phi)."""
-    return (float(np.arctan2(R[1, 0], R[0, 0])),
-            float(np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))))
+    return (
+        float(np.arctan2(R[1, 0], R[0, 0])),
+        float(np.arctan2(-R[2, 0], np.hypot(R[2, 1], R[2, 2]))),
+    )
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of (N, 2) points."""
-    pts = sorted(map(tuple, np.round(points, 12).tolist()))        # floats: fast arithmetic
+    pts = sorted(map(tuple, np.round(points, 12).tolist()))  # floats: fast arithmetic
     if len(pts) <= 2:
         return np.array(pts)
 
     def half(seq):
         out = []
         for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+            while (
+                len(out) >= 2
+                and (
+                    (out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                    - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])
+                )
+                <= 0
+            ):
                 out.pop()
             out.append(p)
         return out
@@ -73,8 +81,9 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def support_polygon(nao: NaoModel, feet: dict[str, pin.SE3], contact_height: float,
-                    margin: float, min_feet: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def support_polygon(
+    nao: NaoModel, feet: dict[str, pin.SE3], contact_height: float, margin: float, min_feet: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
     """Half-planes N c_xy <= h of the support polygon shrunk by ``margin`` (eq. 3.10 generalised).
 
     The polygon is the hull of the soles whose target height is within ``contact_height`` of
@@ -85,7 +94,7 @@ def support_polygon(nao: NaoModel, feet: dict[str, pin.SE3], contact_height: flo
     for side in SIDES:
         pose = feet[side]
         if abs(pose.translation[2]) <= contact_height:
-            local = nao.sole.corners(side)                               # (4, 2) sole frame
+            local = nao.sole.corners(side)  # (4, 2) sole frame
             R = pose.rotation
             corners.append(local @ R[:2, :2].T + pose.translation[:2])  # flat-foot projection
     if not corners or len(corners) < min_feet:
@@ -93,7 +102,7 @@ def support_polygon(nao: NaoModel, feet: dict[str, pin.SE3], contact_height: flo
     hull = convex_hull(np.vstack(corners)).tolist()
     normals, h = [], []
     for (x0, y0), (x1, y1) in zip(hull, hull[1:] + hull[:1]):
-        nx, ny = y1 - y0, -(x1 - x0)                                   # outward for CCW
+        nx, ny = y1 - y0, -(x1 - x0)  # outward for CCW
         norm = math.sqrt(nx * nx + ny * ny)
         nx, ny = nx / norm, ny / norm
         normals.append((nx, ny))
@@ -113,12 +122,17 @@ class Level:
 
 
 #: rows of the stacked equality tasks of Table 4-2 in ``TaskStack.A`` / ``TaskStack.e``
-ROWS = {"com": slice(0, 3), "support": slice(3, 9), "floating": slice(9, 15),
-        "gaze": slice(15, 17)}
+ROWS = {"com": slice(0, 3), "support": slice(3, 9), "floating": slice(9, 15), "gaze": slice(15, 17)}
 N_TASK_ROWS = 17
-_NORM_GROUPS = np.array([0, 3, 6, 9, 12, 15])      # com, sup p, sup R, flo p, flo R, gaze
-ERROR_NAMES = ("com", "support_position", "support_orientation", "floating_position",
-               "floating_orientation", "gaze")
+_NORM_GROUPS = np.array([0, 3, 6, 9, 12, 15])  # com, sup p, sup R, flo p, flo R, gaze
+ERROR_NAMES = (
+    "com",
+    "support_position",
+    "support_orientation",
+    "floating_position",
+    "floating_orientation",
+    "gaze",
+)
 
 
 class TaskStack:
@@ -133,7 +147,7 @@ class TaskStack:
     collision) are computed on demand by ``inequalities()``, only by the solver that uses them.
     """
 
-    _fk_data: pin.Data                             # made on first use by frame_translation
+    _fk_data: pin.Data  # made on first use by frame_translation
 
     def __init__(self, nao: NaoModel, params: IKParams, collision=None):
         self.nao = nao
@@ -151,8 +165,16 @@ class TaskStack:
         self.A_post[:, 6:] = np.eye(self.nj)
         self.e_post = np.zeros(self.nj)
         p = params
-        tol = np.array([p.tol_position, p.tol_position, p.tol_orientation, p.tol_position,
-                        p.tol_orientation, p.tol_gaze])
+        tol = np.array(
+            [
+                p.tol_position,
+                p.tol_position,
+                p.tol_orientation,
+                p.tol_position,
+                p.tol_orientation,
+                p.tol_gaze,
+            ]
+        )
         self._tol2 = tol * tol
         self._tol2_scaled: dict[float, np.ndarray] = {}
         self._reach: dict[float, np.ndarray] = {}  # joint reach per velocity_dt (set_start)
@@ -160,13 +182,13 @@ class TaskStack:
         self.targets: IKTargets | None = None
         self._polygon_key: list[str | bytes] | None = None
         self.bounds = (nao.lower, nao.upper)
-        self._q_kin: bytes | None = None           # q of the last kinematics, as bytes
+        self._q_kin: bytes | None = None  # q of the last kinematics, as bytes
         self._J: dict[str, np.ndarray] = {}
         self._pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self._E = np.zeros((2, 3))                 # E^-1[:2] of the head, eq. 3.19
+        self._E = np.zeros((2, 3))  # E^-1[:2] of the head, eq. 3.19
         self._E[0, 2] = 1.0
         self._e2 = np.zeros(N_TASK_ROWS)
-        self._kin_pass = 0                         # count of kinematics passes
+        self._kin_pass = 0  # count of kinematics passes
         # side -> ((pass, R_des bytes), log3 error)
         self._log: dict[str, tuple[tuple[int, bytes], np.ndarray]] = {}
         self._box: tuple[np.ndarray, np.ndarray] | None = None
@@ -180,8 +202,9 @@ class TaskStack:
         if velocity_dt > 0.0:
             reach = self._reach.get(velocity_dt)
             if reach is None:
-                reach = self._reach[velocity_dt] = \
-                    self.nao.velocity_limit * velocity_dt * (1.0 - 1e-9)    # float margin
+                reach = self._reach[velocity_dt] = (
+                    self.nao.velocity_limit * velocity_dt * (1.0 - 1e-9)
+                )  # float margin
             j0 = q0[7:]
             lo, hi = np.maximum(lo, j0 - reach), np.minimum(hi, j0 + reach)
         self.bounds = (lo, hi)
@@ -189,15 +212,19 @@ class TaskStack:
     def set_targets(self, targets: IKTargets) -> None:
         """New targets for the next ``update`` calls (support polygon cached per contact set)."""
         if targets.support_side not in SIDES:
-            raise ValueError(f"support_side must be 'left' or 'right', got {targets.support_side!r}")
+            raise ValueError(
+                f"support_side must be 'left' or 'right', got {targets.support_side!r}"
+            )
         self.targets = targets
         self.floating_side = "left" if targets.support_side == "right" else "right"
         f = targets.feet
-        self._des = [(np.asarray(targets.com, dtype=float), None),
-                     (f[targets.support_side].translation, f[targets.support_side].rotation),
-                     (f[self.floating_side].translation, f[self.floating_side].rotation)]
+        self._des = [
+            (np.asarray(targets.com, dtype=float), None),
+            (f[targets.support_side].translation, f[targets.support_side].rotation),
+            (f[self.floating_side].translation, f[self.floating_side].rotation),
+        ]
         h = self.params.contact_height
-        key: list[str | bytes] = []                             # the feet in contact only
+        key: list[str | bytes] = []  # the feet in contact only
         for side in SIDES:
             pose = f[side]
             if abs(pose.translation[2]) <= h:
@@ -211,8 +238,12 @@ class TaskStack:
             # lift-off (a 5 cm multibody-ZMP spike), so it applies in double support only
             # unless ``static_balance_single_support`` is set.
             self.polygon = support_polygon(
-                self.nao, f, self.params.contact_height, self.params.balance_margin,
-                min_feet=1 if self.params.static_balance_single_support else 2)
+                self.nao,
+                f,
+                self.params.contact_height,
+                self.params.balance_margin,
+                min_feet=1 if self.params.static_balance_single_support else 2,
+            )
 
     def update(self, q: np.ndarray, gain: float) -> None:
         """Kinematics, Jacobians and errors of every level at ``q`` (targets already set).
@@ -225,18 +256,20 @@ class TaskStack:
         if q.tobytes() != self._q_kin:
             self._kinematics(q)
         A, e = self.A, self.e
-        A[3:9] = self._J[targets.support_side]                        # feet in priority order
+        A[3:9] = self._J[targets.support_side]  # feet in priority order
         A[9:15] = self._J[self.floating_side]
         np.subtract(self._des[0][0], self._com, out=e[0:3])
-        for row, side, (p_des, R_des) in ((3, targets.support_side, self._des[1]),
-                                          (9, self.floating_side, self._des[2])):
+        for row, side, (p_des, R_des) in (
+            (3, targets.support_side, self._des[1]),
+            (9, self.floating_side, self._des[2]),
+        ):
             p, R = self._pose[side]
-            np.subtract(p_des, p, out=e[row:row + 3])                  # eq. 3.2, position
-            key = (self._kin_pass, R_des.tobytes())    # same R and R_des: the same log
+            np.subtract(p_des, p, out=e[row : row + 3])  # eq. 3.2, position
+            key = (self._kin_pass, R_des.tobytes())  # same R and R_des: the same log
             cached = self._log.get(side)
             if cached is None or cached[0] != key:
-                cached = self._log[side] = (key, pin.log3(R_des @ R.T))   # orientation, SO(3) log
-            e[row + 3:row + 6] = cached[1]
+                cached = self._log[side] = (key, pin.log3(R_des @ R.T))  # orientation, SO(3) log
+            e[row + 3 : row + 6] = cached[1]
         psi, theta = self._head
         gaze = targets.gaze
         e[15] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
@@ -257,10 +290,10 @@ class TaskStack:
         Jacobian, the head's yaw/pitch rows and the collision distances."""
         model, data, A = self.model, self.data, self.A
         self._kin_pass += 1
-        pin.computeJointJacobians(model, data, q)                      # FK + joint Jacobians
-        A[0:3] = pin.jacobianCenterOfMass(model, data, False)          # eq. 3.13
+        pin.computeJointJacobians(model, data, q)  # FK + joint Jacobians
+        A[0:3] = pin.jacobianCenterOfMass(model, data, False)  # eq. 3.13
         self._com = data.com[0]
-        for side, fid in self.fid.items():                             # the 3 task frames only
+        for side, fid in self.fid.items():  # the 3 task frames only
             M = pin.updateFramePlacement(model, data, fid)
             self._pose[side] = (M.translation, M.rotation)
             self._J[side] = pin.getFrameJacobian(model, data, fid, LWA)
@@ -276,7 +309,7 @@ class TaskStack:
         E[0, 0], E[0, 1], E[1, 0], E[1, 1] = c * t, s * t, -s, c
         np.dot(E, pin.getFrameJacobian(model, data, self.fid_head, LWA)[3:], out=A[15:17])
         if self.collision is not None:
-            self.min_distance = self.collision.update(data)            # all pairs, coal
+            self.min_distance = self.collision.update(data)  # all pairs, coal
         self._q_kin = q.tobytes()
 
     @property
@@ -286,7 +319,7 @@ class TaskStack:
         if self._box is None:
             lo, hi = self.bounds
             joints = self.q[7:]
-            if self._gain == 1.0:                       # (x / 1.0 == x: the same numbers)
+            if self._gain == 1.0:  # (x / 1.0 == x: the same numbers)
                 self._box = (lo - joints, hi - joints)
             else:
                 self._box = ((lo - joints) / self._gain, (hi - joints) / self._gain)
@@ -313,18 +346,19 @@ class TaskStack:
         """The five levels as (A, b) views (the balance/collision rows are not included)."""
         A, e = self.A, self.e
         return [Level(name, A[rows], e[rows]) for name, rows in ROWS.items()] + [
-            Level("posture", self.A_post, self.e_post)]
+            Level("posture", self.A_post, self.e_post)
+        ]
 
     def inequalities(self):
         """(C_balance, d_balance, C_collision, d_collision) at the last ``update`` (or Nones)."""
         C_bal = d_bal = None
         N, h = self.polygon
         if len(h):
-            C_bal = N @ self.A[0:2]                                    # eq. 3.12 (per edge)
+            C_bal = N @ self.A[0:2]  # eq. 3.12 (per edge)
             d_bal = h - N @ self._com[:2]
         C_col = d_col = None
         if self.collision is not None:
-            C_col, d_col = self.collision.rows(self.data, compute=False)   # eq. 3.9
+            C_col, d_col = self.collision.rows(self.data, compute=False)  # eq. 3.9
         return C_bal, d_bal, C_col, d_col
 
     def converged(self, scale: float = 1.0) -> bool:

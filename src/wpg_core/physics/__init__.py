@@ -8,5 +8,10 @@
 from .config import PhysicsParams, PhysicsParamsError, load_physics_params
 from .mjcf import build_mjcf, build_mujoco_model
 
-__all__ = ["PhysicsParams", "PhysicsParamsError", "load_physics_params", "build_mjcf",
-           "build_mujoco_model"]
+__all__ = [
+    "PhysicsParams",
+    "PhysicsParamsError",
+    "load_physics_params",
+    "build_mjcf",
+    "build_mujoco_model",
+]

@@ -35,8 +35,9 @@ def mid_stance(nao, q: np.ndarray) -> np.ndarray:
     pin.framesForwardKinematics(nao.model, data, q)
     poses = [data.oMf[nao.frame_id[f]] for f in SOLE_FRAMES.values()]
     mid = 0.5 * (poses[0].translation + poses[1].translation)
-    yaw = np.arctan2(sum(np.sin(_yaw(p.rotation)) for p in poses),
-                     sum(np.cos(_yaw(p.rotation)) for p in poses))
+    yaw = np.arctan2(
+        sum(np.sin(_yaw(p.rotation)) for p in poses), sum(np.cos(_yaw(p.rotation)) for p in poses)
+    )
     return np.array([mid[0], mid[1], yaw])
 
 
@@ -81,12 +82,15 @@ def sim_summary(result, run, nao) -> dict:
         "zmp_error_vs_plan": _stats(zm - result.final.zmp_real[:n]),
         "contact_cop_error_vs_reference": _stats(run.zmp_contact[:n] - result.zmp_ref[:n]),
         "support_margin_min": float(np.nanmin(margin)) if np.isfinite(margin).any() else None,
-        "contact_cop_margin_min": (float(np.nanmin(margin_c)) if np.isfinite(margin_c).any()
-                                   else None),
-        "single_support_inside_pct": (float(100.0 * np.mean(np.nan_to_num(inside, nan=-1) > 0))
-                                      if single.any() else None),
-        "contact_cop_inside_pct": (float(100.0 * np.mean(np.nan_to_num(inside_c, nan=-1) > 1e-3))
-                                   if single.any() else None),
+        "contact_cop_margin_min": (
+            float(np.nanmin(margin_c)) if np.isfinite(margin_c).any() else None
+        ),
+        "single_support_inside_pct": (
+            float(100.0 * np.mean(np.nan_to_num(inside, nan=-1) > 0)) if single.any() else None
+        ),
+        "contact_cop_inside_pct": (
+            float(100.0 * np.mean(np.nan_to_num(inside_c, nan=-1) > 1e-3)) if single.any() else None
+        ),
         "base_height_min": float(run.base_height.min()),
         "tilt_max_deg": float(np.degrees(run.tilt.max())),
         "joint_tracking_error_max_deg": float(np.degrees(run.joint_error[:n].max())),

@@ -65,8 +65,9 @@ def sole_box(nao: NaoParams, side: str, thickness: float) -> tuple[np.ndarray, n
     return center, half
 
 
-def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = None,
-               landmark=None) -> str:
+def build_mjcf(
+    nao: NaoParams | None = None, physics: PhysicsParams | None = None, landmark=None
+) -> str:
     """MJCF XML of the robot on a floor. ``landmark``: optional (3,) world point drawn as a
     purple ball (the seed's Fig. 4.4)."""
     nao = nao if nao is not None else load_params()
@@ -83,42 +84,95 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
         """Picture-only shapes of body b (no mass, no contact unless body_floor)."""
         out = []
         common = dict(contype=link_contype, conaffinity=link_conaff, group=1, mass=None)
-        if b.joint is None:                                   # torso: hips to neck
+        if b.joint is None:  # torso: hips to neck
             zs = [bodies[c].position[2] for c in children[b.id]]
             r = 0.045
-            out.append(_attrs(name="torso", type="capsule", size=_fmt(r),
-                              fromto=_fmt([0, 0, min(zs) + r, 0, 0, max(zs) - r]),
-                              rgba="0.92 0.92 0.92 1", **common))
+            out.append(
+                _attrs(
+                    name="torso",
+                    type="capsule",
+                    size=_fmt(r),
+                    fromto=_fmt([0, 0, min(zs) + r, 0, 0, max(zs) - r]),
+                    rgba="0.92 0.92 0.92 1",
+                    **common,
+                )
+            )
             shoulders = [bodies[c].position for c in children[b.id] if bodies[c].position[1]]
             ys = [p[1] for p in shoulders if abs(p[2]) < 0.12 and p[2] > 0]
             if ys:
                 z = max(p[2] for p in shoulders if p[2] > 0)
-                out.append(_attrs(name="shoulders", type="capsule", size=_fmt(0.03),
-                                  fromto=_fmt([0, min(ys) + 0.02, z, 0, max(ys) - 0.02, z]),
-                                  rgba="0.92 0.92 0.92 1", **common))
+                out.append(
+                    _attrs(
+                        name="shoulders",
+                        type="capsule",
+                        size=_fmt(0.03),
+                        fromto=_fmt([0, min(ys) + 0.02, z, 0, max(ys) - 0.02, z]),
+                        rgba="0.92 0.92 0.92 1",
+                        **common,
+                    )
+                )
         elif np.linalg.norm(b.end_point) > 0 and b.id not in sole_frames:
             r = next((v for k, v in _RADIUS.items() if b.name.endswith(k)), 0.02)
-            if b.id == head_body:                             # head ball around the camera
-                out.append(_attrs(name=f"{b.name}_geom", type="sphere", size=_fmt(0.055),
-                                  pos=_fmt(b.com), rgba="0.95 0.95 0.95 1", **common))
+            if b.id == head_body:  # head ball around the camera
+                out.append(
+                    _attrs(
+                        name=f"{b.name}_geom",
+                        type="sphere",
+                        size=_fmt(0.055),
+                        pos=_fmt(b.com),
+                        rgba="0.95 0.95 0.95 1",
+                        **common,
+                    )
+                )
             else:
-                out.append(_attrs(name=f"{b.name}_geom", type="capsule", size=_fmt(r),
-                                  fromto=_fmt([0, 0, 0, *b.end_point]),
-                                  rgba="0.85 0.85 0.88 1", **common))
+                out.append(
+                    _attrs(
+                        name=f"{b.name}_geom",
+                        type="capsule",
+                        size=_fmt(r),
+                        fromto=_fmt([0, 0, 0, *b.end_point]),
+                        rgba="0.85 0.85 0.88 1",
+                        **common,
+                    )
+                )
         elif b.id not in sole_frames:
-            out.append(_attrs(name=f"{b.name}_geom", type="sphere", size=_fmt(_JOINT_BALL),
-                              rgba="0.35 0.35 0.4 1", **common))
-        if b.id in sole_frames:                               # foot: the collision sole box
+            out.append(
+                _attrs(
+                    name=f"{b.name}_geom",
+                    type="sphere",
+                    size=_fmt(_JOINT_BALL),
+                    rgba="0.35 0.35 0.4 1",
+                    **common,
+                )
+            )
+        if b.id in sole_frames:  # foot: the collision sole box
             side = sole_frames[b.id]
             placement = nao.frames[SOLE_FRAME[side]][1]
             center, half = sole_box(nao, side, physics.sole_thickness)
-            out.append(_attrs(name=f"{b.name}_ankle", type="capsule", size=_fmt(0.02),
-                              fromto=_fmt([0, 0, 0, *(placement + [0, 0, 0.02])]),
-                              rgba="0.35 0.35 0.4 1", **common))
-            out.append(_attrs(name=SOLE_GEOM[side], type="box", size=_fmt(half),
-                              pos=_fmt(placement + center), contype=2, conaffinity=3,
-                              condim=3, friction=_fmt([physics.friction, 0.005, 0.0001]),
-                              rgba="0.4 0.4 0.45 1", group=0))
+            out.append(
+                _attrs(
+                    name=f"{b.name}_ankle",
+                    type="capsule",
+                    size=_fmt(0.02),
+                    fromto=_fmt([0, 0, 0, *(placement + [0, 0, 0.02])]),
+                    rgba="0.35 0.35 0.4 1",
+                    **common,
+                )
+            )
+            out.append(
+                _attrs(
+                    name=SOLE_GEOM[side],
+                    type="box",
+                    size=_fmt(half),
+                    pos=_fmt(placement + center),
+                    contype=2,
+                    conaffinity=3,
+                    condim=3,
+                    friction=_fmt([physics.friction, 0.005, 0.0001]),
+                    rgba="0.4 0.4 0.45 1",
+                    group=0,
+                )
+            )
         return out
 
     def sites(b) -> list[str]:
@@ -126,17 +180,31 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
         if b.id in sole_frames:
             side = sole_frames[b.id]
             placement = nao.frames[SOLE_FRAME[side]][1]
-            out.append(_attrs(name=SOLE_FRAME[side], pos=_fmt(placement), size=_fmt(0.004),
-                              rgba="0 0.6 0 1", group=3))
+            out.append(
+                _attrs(
+                    name=SOLE_FRAME[side],
+                    pos=_fmt(placement),
+                    size=_fmt(0.004),
+                    rgba="0 0.6 0 1",
+                    group=3,
+                )
+            )
             for label, xy in zip(FSR_LABELS, nao.fsr[side]):
-                out.append(_attrs(name=f"{SIDE_PREFIX[side]}Fsr{label}",
-                                  pos=_fmt([xy[0], xy[1], placement[2]]), size=_fmt(0.005),
-                                  rgba="0.9 0.1 0.1 1", group=3))
+                out.append(
+                    _attrs(
+                        name=f"{SIDE_PREFIX[side]}Fsr{label}",
+                        pos=_fmt([xy[0], xy[1], placement[2]]),
+                        size=_fmt(0.005),
+                        rgba="0.9 0.1 0.1 1",
+                        group=3,
+                    )
+                )
         if b.id == head_body:
             out.append(_attrs(name="head", pos=_fmt(head_point), size=_fmt(0.004), group=3))
         if b.joint is None:
-            out.append(_attrs(name="imu", pos=_fmt(physics.imu_position), size=_fmt(0.004),
-                              group=3))
+            out.append(
+                _attrs(name="imu", pos=_fmt(physics.imu_position), size=_fmt(0.004), group=3)
+            )
         return out
 
     def body_xml(bid: int, indent: str) -> list[str]:
@@ -145,17 +213,32 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
         lines = [f"{indent}<body {_attrs(name=name, pos=_fmt(b.position))}>"]
         inner = indent + "  "
         I = b.inertia
-        lines.append(f"{inner}<inertial " + _attrs(
-            pos=_fmt(b.com), mass=f"{b.mass:.9g}",
-            fullinertia=_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])) + "/>")
+        lines.append(
+            f"{inner}<inertial "
+            + _attrs(
+                pos=_fmt(b.com),
+                mass=f"{b.mass:.9g}",
+                fullinertia=_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]),
+            )
+            + "/>"
+        )
         if b.joint is None:
-            lines.append(f"{inner}<freejoint name=\"root\"/>")
+            lines.append(f'{inner}<freejoint name="root"/>')
         else:
             servo = physics.servos[b.joint]
-            lines.append(f"{inner}<joint " + _attrs(
-                name=b.joint, type="hinge", axis=_fmt(b.axis), range=_fmt(b.limits),
-                limited="true", armature=f"{servo.armature:.9g}",
-                damping=f"{physics.joint_damping:.9g}") + "/>")
+            lines.append(
+                f"{inner}<joint "
+                + _attrs(
+                    name=b.joint,
+                    type="hinge",
+                    axis=_fmt(b.axis),
+                    range=_fmt(b.limits),
+                    limited="true",
+                    armature=f"{servo.armature:.9g}",
+                    damping=f"{physics.joint_damping:.9g}",
+                )
+                + "/>"
+            )
         lines += [f"{inner}<geom {g}/>" for g in geoms(b)]
         lines += [f"{inner}<site {s}/>" for s in sites(b)]
         for c in children[bid]:
@@ -167,24 +250,51 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
     for b in nao.bodies[1:]:
         assert b.joint is not None  # bodies[1:] are the jointed ones (bodies[0]: the torso)
         s = physics.servos[b.joint]
-        actuators.append("    <position " + _attrs(
-            name=b.joint, joint=b.joint, kp=f"{s.kp:.9g}", kv=f"{s.kv:.9g}",
-            ctrlrange=_fmt(b.limits), ctrllimited="true",
-            forcerange=_fmt([-s.torque, s.torque]), forcelimited="true") + "/>")
+        actuators.append(
+            "    <position "
+            + _attrs(
+                name=b.joint,
+                joint=b.joint,
+                kp=f"{s.kp:.9g}",
+                kv=f"{s.kv:.9g}",
+                ctrlrange=_fmt(b.limits),
+                ctrllimited="true",
+                forcerange=_fmt([-s.torque, s.torque]),
+                forcelimited="true",
+            )
+            + "/>"
+        )
     landmark_xml = ""
     if landmark is not None:
-        landmark_xml = ("    <geom " + _attrs(name="landmark", type="sphere", size="0.03",
-                                             pos=_fmt(landmark), rgba="0.55 0.1 0.75 1",
-                                             contype=0, conaffinity=0) + "/>\n")
-    opt = _attrs(timestep=f"{physics.timestep:.9g}", integrator=physics.integrator,
-                 cone=physics.cone, iterations=physics.solver_iterations,
-                 gravity=_fmt([0, 0, -nao.gravity]))
+        landmark_xml = (
+            "    <geom "
+            + _attrs(
+                name="landmark",
+                type="sphere",
+                size="0.03",
+                pos=_fmt(landmark),
+                rgba="0.55 0.1 0.75 1",
+                contype=0,
+                conaffinity=0,
+            )
+            + "/>\n"
+        )
+    opt = _attrs(
+        timestep=f"{physics.timestep:.9g}",
+        integrator=physics.integrator,
+        cone=physics.cone,
+        iterations=physics.solver_iterations,
+        gravity=_fmt([0, 0, -nao.gravity]),
+    )
     return f"""<mujoco model="nao_wpg">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option {opt}/>
   <default>
-    <geom {_attrs(solref=_fmt(physics.solref), solimp=_fmt(physics.solimp),
-                  margin=f"{physics.margin:.9g}")}/>
+    <geom {
+        _attrs(
+            solref=_fmt(physics.solref), solimp=_fmt(physics.solimp), margin=f"{physics.margin:.9g}"
+        )
+    }/>
   </default>
   <visual>
     <headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5"/>
@@ -197,8 +307,18 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
   </asset>
   <worldbody>
     <light name="sun" pos="1 -1 3" dir="-0.3 0.3 -1" directional="true"/>
-    <geom {_attrs(name="floor", type="plane", size="5 5 0.05", material="grid", contype=1,
-                  conaffinity=0, condim=3, friction=_fmt([physics.friction, 0.005, 0.0001]))}/>
+    <geom {
+        _attrs(
+            name="floor",
+            type="plane",
+            size="5 5 0.05",
+            material="grid",
+            contype=1,
+            conaffinity=0,
+            condim=3,
+            friction=_fmt([physics.friction, 0.005, 0.0001]),
+        )
+    }/>
 {landmark_xml}{chr(10).join(body_xml(1, "    "))}
   </worldbody>
   <actuator>
@@ -213,8 +333,9 @@ def build_mjcf(nao: NaoParams | None = None, physics: PhysicsParams | None = Non
 """
 
 
-def build_mujoco_model(nao: NaoParams | None = None, physics: PhysicsParams | None = None,
-                       landmark=None):
+def build_mujoco_model(
+    nao: NaoParams | None = None, physics: PhysicsParams | None = None, landmark=None
+):
     """Compiled ``mujoco.MjModel`` of :func:`build_mjcf`."""
     import mujoco
 

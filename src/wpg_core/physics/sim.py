@@ -79,33 +79,35 @@ class SimState:
     """One read-out of the simulation (world frame unless said otherwise)."""
 
     time: float
-    joints: np.ndarray                 # (22,) measured joint angles, contract order
-    joint_velocities: np.ndarray       # (22,)
-    base: pin.SE3                      # true pose of `base`
-    base_velocity: np.ndarray          # (6,) [linear (world), angular (base frame)]
-    fsr: np.ndarray                    # (8,) N along each sole normal, LoLA order (L FL FR RL RR, R ...)
-    gyro: np.ndarray                   # (3,) rad/s, base frame
-    accelerometer: np.ndarray          # (3,) m/s^2 specific force, base frame (+g up at rest)
-    imu_orientation: np.ndarray        # (4,) [x y z w] orientation of the IMU (= base) in world
-    contacts: dict[str, bool]          # side -> sole loaded (> contact_threshold N)
-    foot_load: dict[str, float]        # side -> normal load (N)
+    joints: np.ndarray  # (22,) measured joint angles, contract order
+    joint_velocities: np.ndarray  # (22,)
+    base: pin.SE3  # true pose of `base`
+    base_velocity: np.ndarray  # (6,) [linear (world), angular (base frame)]
+    fsr: np.ndarray  # (8,) N along each sole normal, LoLA order (L FL FR RL RR, R ...)
+    gyro: np.ndarray  # (3,) rad/s, base frame
+    accelerometer: np.ndarray  # (3,) m/s^2 specific force, base frame (+g up at rest)
+    imu_orientation: np.ndarray  # (4,) [x y z w] orientation of the IMU (= base) in world
+    contacts: dict[str, bool]  # side -> sole loaded (> contact_threshold N)
+    foot_load: dict[str, float]  # side -> normal load (N)
 
     def fsr_of(self, side: str) -> np.ndarray:
         k = FSR_SIDES.index(side)
-        return self.fsr[4 * k: 4 * k + 4]
+        return self.fsr[4 * k : 4 * k + 4]
 
 
 class NaoSim:
     """The MuJoCo simulation of the seed's NAO (see the module docstring)."""
 
-    def __init__(self, nao: NaoModel | None = None, physics: PhysicsParams | str | None = None,
-                 landmark=None):
+    def __init__(
+        self, nao: NaoModel | None = None, physics: PhysicsParams | str | None = None, landmark=None
+    ):
         import mujoco
 
         self._mj = mujoco
         self.nao = nao if nao is not None else NaoModel()
-        self.physics = (physics if isinstance(physics, PhysicsParams)
-                        else load_physics_params(physics))
+        self.physics = (
+            physics if isinstance(physics, PhysicsParams) else load_physics_params(physics)
+        )
         self.xml = build_mjcf(self.nao.params, self.physics, landmark)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
@@ -130,10 +132,11 @@ class NaoSim:
             self._sensor[sname] = slice(m.sensor_adr[sid], m.sensor_adr[sid] + m.sensor_dim[sid])
         # FSR split matrices (sole frame): rows [1; x; y], and the row scales for the fit.
         self._fsr_A = {s: np.vstack([np.ones(4), self.nao.fsr[s].T]) for s in SIDES}
-        self._fsr_scale = np.array([1.0, 20.0, 20.0])     # 1 N ~ 1 N m / 5 cm
+        self._fsr_scale = np.array([1.0, 20.0, 20.0])  # 1 N ~ 1 N m / 5 cm
         self._force6 = np.zeros(6)
-        self._kv_over_kp = np.array([self.physics.servos[j].kv / self.physics.servos[j].kp
-                                     for j in JOINT_NAMES])
+        self._kv_over_kp = np.array(
+            [self.physics.servos[j].kv / self.physics.servos[j].kp for j in JOINT_NAMES]
+        )
         self._last_setpoint = np.zeros(len(JOINT_NAMES))
         self._last_targets: np.ndarray | None = None
 
@@ -141,20 +144,22 @@ class NaoSim:
     def qpos_from_pin(self, q_pin) -> np.ndarray:
         q_pin = np.asarray(q_pin, dtype=float)
         if q_pin.shape != (self.nao.model.nq,):
-            raise ValueError(f"expected a pinocchio configuration of {self.nao.model.nq}, "
-                             f"got shape {q_pin.shape}")
+            raise ValueError(
+                f"expected a pinocchio configuration of {self.nao.model.nq}, "
+                f"got shape {q_pin.shape}"
+            )
         qpos = np.array(self.model.qpos0)
         b = self.base_qadr
-        qpos[b:b + 3] = q_pin[:3]
+        qpos[b : b + 3] = q_pin[:3]
         quat = xyzw_to_wxyz(q_pin[3:7])
-        qpos[b + 3:b + 7] = quat / np.linalg.norm(quat)
+        qpos[b + 3 : b + 7] = quat / np.linalg.norm(quat)
         qpos[self.qadr] = q_pin[7:]
         return qpos
 
     def pin_from_qpos(self, qpos) -> np.ndarray:
         qpos = np.asarray(qpos, dtype=float)
         b = self.base_qadr
-        return np.concatenate([qpos[b:b + 3], wxyz_to_xyzw(qpos[b + 3:b + 7]), qpos[self.qadr]])
+        return np.concatenate([qpos[b : b + 3], wxyz_to_xyzw(qpos[b + 3 : b + 7]), qpos[self.qadr]])
 
     def reset(self, q_pin, v_pin=None) -> SimState:
         """Put the robot at pinocchio configuration ``q_pin`` (velocity ``v_pin``, default
@@ -166,8 +171,8 @@ class NaoSim:
             v_pin = np.asarray(v_pin, dtype=float)
             R = pin.Quaternion(*np.asarray(q_pin)[[6, 3, 4, 5]]).toRotationMatrix()
             d = self.base_dadr
-            self.data.qvel[d:d + 3] = R @ v_pin[:3]      # MuJoCo: linear in world
-            self.data.qvel[d + 3:d + 6] = v_pin[3:6]     # angular in the body frame
+            self.data.qvel[d : d + 3] = R @ v_pin[:3]  # MuJoCo: linear in world
+            self.data.qvel[d + 3 : d + 6] = v_pin[3:6]  # angular in the body frame
             self.data.qvel[self.dadr] = v_pin[6:]
         self.data.ctrl[self.act] = np.asarray(q_pin)[7:]
         self._last_setpoint = np.array(np.asarray(q_pin)[7:])
@@ -194,8 +199,8 @@ class NaoSim:
         if self.physics.velocity_feedforward and self._last_targets is not None:
             ff = self._kv_over_kp * (targets - self._last_targets) / dt
         self._last_targets = targets.copy()
-        acc = {s: np.zeros(4) for s in SIDES}           # [Σ f_n, Σ f_n p] world
-        cop = np.zeros(3)                               # [Σ f_z, Σ f_z x, Σ f_z y] world
+        acc = {s: np.zeros(4) for s in SIDES}  # [Σ f_n, Σ f_n p] world
+        cop = np.zeros(3)  # [Σ f_z, Σ f_z x, Σ f_z y] world
         for i in range(n):
             if self.physics.interpolate:
                 setpoint = self._last_setpoint + (i + 1) / n * (targets - self._last_setpoint)
@@ -209,8 +214,11 @@ class NaoSim:
             cop += c
         self._last_setpoint = targets.copy()
         # mean forces over the period; centres of pressure in the sole frames at its end
-        self._mean = {"wrenches": self._wrenches_from_sums({k: v / n for k, v in acc.items()}),
-                      "cop": cop / n, "time": float(self.data.time)}
+        self._mean = {
+            "wrenches": self._wrenches_from_sums({k: v / n for k, v in acc.items()}),
+            "cop": cop / n,
+            "time": float(self.data.time),
+        }
         return self.state()
 
     @property
@@ -222,13 +230,16 @@ class NaoSim:
         b = self.base_qadr
         qpos = self.data.qpos
         quat = pin.Quaternion(qpos[b + 3], qpos[b + 4], qpos[b + 5], qpos[b + 6])
-        return pin.SE3(quat.normalized().toRotationMatrix(), np.array(qpos[b:b + 3]))
+        return pin.SE3(quat.normalized().toRotationMatrix(), np.array(qpos[b : b + 3]))
 
     def sole_poses(self) -> dict[str, pin.SE3]:
         """True sole frames in world."""
-        return {s: pin.SE3(np.array(self.data.site_xmat[i]).reshape(3, 3),
-                           np.array(self.data.site_xpos[i]))
-                for s, i in self.sole_site.items()}
+        return {
+            s: pin.SE3(
+                np.array(self.data.site_xmat[i]).reshape(3, 3), np.array(self.data.site_xpos[i])
+            )
+            for s, i in self.sole_site.items()
+        }
 
     def foot_contacts(self) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
         """side -> [(point, force on the foot)] of its sole's floor contacts, world frame."""
@@ -243,8 +254,8 @@ class NaoSim:
             if foot not in geom_side:
                 continue
             self._mj.mj_contactForce(self.model, self.data, i, self._force6)
-            frame = np.array(c.frame).reshape(3, 3)        # rows: normal (geom1 -> geom2), t1, t2
-            f = frame.T @ self._force6[:3]                 # force of geom1 on geom2, world
+            frame = np.array(c.frame).reshape(3, 3)  # rows: normal (geom1 -> geom2), t1, t2
+            f = frame.T @ self._force6[:3]  # force of geom1 on geom2, world
             if foot == g1:
                 f = -f
             out[geom_side[foot]].append((np.array(c.pos), f))
@@ -276,7 +287,7 @@ class NaoSim:
             if side is None:
                 continue
             self._mj.mj_contactForce(self.model, d, i, f6)
-            f = sign * (frames[i].reshape(3, 3).T @ f6[:3])   # force on the foot, world
+            f = sign * (frames[i].reshape(3, 3).T @ f6[:3])  # force on the foot, world
             fn = float(f @ normals[side])
             sums[side] += [fn, fn * pos[i, 0], fn * pos[i, 1], fn * pos[i, 2]]
             cop += [f[2], f[2] * pos[i, 0], f[2] * pos[i, 1]]
@@ -309,7 +320,7 @@ class NaoSim:
             fs = np.array([f for _, f in contacts])
             fn = fs @ n
             load = float(fn.sum())
-            local = (pts - pose.translation) @ pose.rotation   # sole-frame points
+            local = (pts - pose.translation) @ pose.rotation  # sole-frame points
             cop = (fn @ local[:, :2]) / load if load > 0 else np.full(2, np.nan)
             out[side] = (max(load, 0.0), cop, fs.sum(axis=0))
         return out
@@ -322,7 +333,7 @@ class NaoSim:
             load, cop, _ = wrenches[side]
             if load > 0.0:
                 b = np.array([load, load * cop[0], load * cop[1]])
-                out[4 * k:4 * k + 4] = _nonneg_split(self._fsr_A[side], b, self._fsr_scale)
+                out[4 * k : 4 * k + 4] = _nonneg_split(self._fsr_A[side], b, self._fsr_scale)
         return out
 
     def state(self) -> SimState:
@@ -332,20 +343,24 @@ class NaoSim:
         b = self.base_dadr
         thr = self.physics.contact_threshold
         return SimState(
-            time=float(d.time), joints=np.array(d.qpos[self.qadr]),
-            joint_velocities=np.array(d.qvel[self.dadr]), base=self.base_pose(),
-            base_velocity=np.array(d.qvel[b:b + 6]), fsr=fsr,
+            time=float(d.time),
+            joints=np.array(d.qpos[self.qadr]),
+            joint_velocities=np.array(d.qvel[self.dadr]),
+            base=self.base_pose(),
+            base_velocity=np.array(d.qvel[b : b + 6]),
+            fsr=fsr,
             gyro=np.array(d.sensordata[self._sensor["imu_gyro"]]),
             accelerometer=np.array(d.sensordata[self._sensor["imu_accel"]]),
             imu_orientation=wxyz_to_xyzw(d.sensordata[self._sensor["imu_quat"]]),
             contacts={s: wrenches[s][0] > thr for s in SIDES},
-            foot_load={s: wrenches[s][0] for s in SIDES})
+            foot_load={s: wrenches[s][0] for s in SIDES},
+        )
 
     def measured_zmp(self, fsr=None) -> tuple[np.ndarray, float]:
         """ZMP (2,) from the 8 FSRs (eqs. 2.112-2.115) at the true sole poses and the total
         load; (NaN, 0) when no foot is loaded."""
         fsr = self.fsr() if fsr is None else np.asarray(fsr, dtype=float)
-        readings = {s: fsr[4 * k:4 * k + 4] for k, s in enumerate(FSR_SIDES)}
+        readings = {s: fsr[4 * k : 4 * k + 4] for k, s in enumerate(FSR_SIDES)}
         if not fsr.sum() > 0.0:
             return np.full(2, np.nan), 0.0
         return zmp_from_fsr(self.nao, self.sole_poses(), readings)
@@ -380,8 +395,10 @@ class NaoSim:
         return float(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))
 
     def fallen(self) -> bool:
-        return (self.base_pose().translation[2] < self.physics.fall_base_height
-                or self.tilt() > self.physics.fall_tilt)
+        return (
+            self.base_pose().translation[2] < self.physics.fall_base_height
+            or self.tilt() > self.physics.fall_tilt
+        )
 
     def support_polygon(self, contacts: dict[str, bool] | None = None) -> np.ndarray | None:
         """Convex hull (M, 2) of the loaded soles at their true poses (None if none loaded)."""
@@ -401,27 +418,32 @@ class NaoSim:
 class SimRun:
     """A walk played in MuJoCo, one row per 10 ms sample (plan samples, then the final hold)."""
 
-    times: np.ndarray                  # (N,) plan time of each sample
-    n_plan: int                        # samples that follow the plan (the rest hold its end)
-    qpos: np.ndarray                   # (N, nq) MuJoCo qpos (for pictures)
-    q: np.ndarray                      # (N, 29) pinocchio configuration (true base + joints)
-    base_height: np.ndarray            # (N,)
-    tilt: np.ndarray                   # (N,) rad
-    zmp_measured: np.ndarray           # (N, 2) FSR ZMP (NaN: no load)
-    zmp_contact: np.ndarray            # (N, 2) true centre of pressure
-    fsr: np.ndarray                    # (N, 8)
-    contacts: np.ndarray               # (N, 2) bool [right, left]
-    margin_measured: np.ndarray        # (N,) signed distance of the FSR ZMP to the support polygon
-    margin_contact: np.ndarray         # (N,) the same for the true centre of pressure
-    joint_error: np.ndarray            # (N,) max |measured - commanded| joint angle (rad)
+    times: np.ndarray  # (N,) plan time of each sample
+    n_plan: int  # samples that follow the plan (the rest hold its end)
+    qpos: np.ndarray  # (N, nq) MuJoCo qpos (for pictures)
+    q: np.ndarray  # (N, 29) pinocchio configuration (true base + joints)
+    base_height: np.ndarray  # (N,)
+    tilt: np.ndarray  # (N,) rad
+    zmp_measured: np.ndarray  # (N, 2) FSR ZMP (NaN: no load)
+    zmp_contact: np.ndarray  # (N, 2) true centre of pressure
+    fsr: np.ndarray  # (N, 8)
+    contacts: np.ndarray  # (N, 2) bool [right, left]
+    margin_measured: np.ndarray  # (N,) signed distance of the FSR ZMP to the support polygon
+    margin_contact: np.ndarray  # (N,) the same for the true centre of pressure
+    joint_error: np.ndarray  # (N,) max |measured - commanded| joint angle (rad)
     fell: bool = False
     fell_time: float | None = None
     landmark: np.ndarray | None = None
     extras: dict = field(default_factory=dict)
 
 
-def replay(result, sim: NaoSim | None = None, physics: PhysicsParams | str | None = None,
-           hold: float = 1.0, progress=None) -> SimRun:
+def replay(
+    result,
+    sim: NaoSim | None = None,
+    physics: PhysicsParams | str | None = None,
+    hold: float = 1.0,
+    progress=None,
+) -> SimRun:
     """Play ``result.final.q`` (a :class:`wpg_core.pattern.WalkResult`) in MuJoCo.
 
     The robot starts at the plan's first configuration, holds it for ``settle_time``, then gets
@@ -433,12 +455,30 @@ def replay(result, sim: NaoSim | None = None, physics: PhysicsParams | str | Non
     qs = np.asarray(result.final.q)
     times = np.asarray(result.times)
     T = float(result.timeline.sample_time)
-    return replay_joints(qs[0], qs[:, 7:], T, times=times, sim=sim, physics=physics,
-                         hold=hold, landmark=result.landmark, progress=progress)
+    return replay_joints(
+        qs[0],
+        qs[:, 7:],
+        T,
+        times=times,
+        sim=sim,
+        physics=physics,
+        hold=hold,
+        landmark=result.landmark,
+        progress=progress,
+    )
 
 
-def replay_joints(q_start, joint_targets, sample_time: float, times=None, sim=None,
-                  physics=None, hold: float = 1.0, landmark=None, progress=None) -> SimRun:
+def replay_joints(
+    q_start,
+    joint_targets,
+    sample_time: float,
+    times=None,
+    sim=None,
+    physics=None,
+    hold: float = 1.0,
+    landmark=None,
+    progress=None,
+) -> SimRun:
     """:func:`replay` from a start configuration (29,) and joint targets (K, 22)."""
     sim = sim if sim is not None else NaoSim(physics=physics, landmark=landmark)
     targets = np.asarray(joint_targets, dtype=float)
@@ -450,7 +490,8 @@ def replay_joints(q_start, joint_targets, sample_time: float, times=None, sim=No
         sim.step(targets[0], sample_time)
     N = K + n_hold
     rows: dict[str, list] = {
-        k: [] for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je")}
+        k: [] for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je")
+    }
     fell, fell_time = False, None
     step = max(1, N // 50)
     for k in range(N):
@@ -467,12 +508,16 @@ def replay_joints(q_start, joint_targets, sample_time: float, times=None, sim=No
         rows["zc"].append(zc)
         rows["fsr"].append(st.fsr)
         rows["ct"].append([st.contacts["right"], st.contacts["left"]])
-        rows["mm"].append(signed_distance_to_polygon(zm, poly)
-                          if poly is not None and len(poly) >= 3 and np.all(np.isfinite(zm))
-                          else np.nan)
-        rows["mc"].append(signed_distance_to_polygon(zc, poly)
-                          if poly is not None and len(poly) >= 3 and np.all(np.isfinite(zc))
-                          else np.nan)
+        rows["mm"].append(
+            signed_distance_to_polygon(zm, poly)
+            if poly is not None and len(poly) >= 3 and np.all(np.isfinite(zm))
+            else np.nan
+        )
+        rows["mc"].append(
+            signed_distance_to_polygon(zc, poly)
+            if poly is not None and len(poly) >= 3 and np.all(np.isfinite(zc))
+            else np.nan
+        )
         rows["je"].append(float(np.max(np.abs(st.joints - target))))
         if progress is not None and (k % step == 0 or k == N - 1):
             progress("physics", k + 1, N)
@@ -481,12 +526,22 @@ def replay_joints(q_start, joint_targets, sample_time: float, times=None, sim=No
             break
     n = len(rows["h"])
     all_times = times[0] + np.arange(n) * sample_time
-    all_times[:min(n, K)] = times[:min(n, K)]
+    all_times[: min(n, K)] = times[: min(n, K)]
     return SimRun(
-        times=all_times, n_plan=min(n, K), qpos=np.array(rows["qpos"]), q=np.array(rows["q"]),
-        base_height=np.array(rows["h"]), tilt=np.array(rows["tilt"]),
-        zmp_measured=np.array(rows["zm"]), zmp_contact=np.array(rows["zc"]),
-        fsr=np.array(rows["fsr"]), contacts=np.array(rows["ct"], dtype=bool),
-        margin_measured=np.array(rows["mm"]), margin_contact=np.array(rows["mc"]),
-        joint_error=np.array(rows["je"]), fell=fell, fell_time=fell_time,
-        landmark=None if landmark is None else np.asarray(landmark, dtype=float))
+        times=all_times,
+        n_plan=min(n, K),
+        qpos=np.array(rows["qpos"]),
+        q=np.array(rows["q"]),
+        base_height=np.array(rows["h"]),
+        tilt=np.array(rows["tilt"]),
+        zmp_measured=np.array(rows["zm"]),
+        zmp_contact=np.array(rows["zc"]),
+        fsr=np.array(rows["fsr"]),
+        contacts=np.array(rows["ct"], dtype=bool),
+        margin_measured=np.array(rows["mm"]),
+        margin_contact=np.array(rows["mc"]),
+        joint_error=np.array(rows["je"]),
+        fell=fell,
+        fell_time=fell_time,
+        landmark=None if landmark is None else np.asarray(landmark, dtype=float),
+    )

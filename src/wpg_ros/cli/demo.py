@@ -68,17 +68,19 @@ def _cmd_demo(args) -> int:
 
     if args.backend == "mujoco":
         from wpg_ros.hal.backends import BACKENDS, BackendError
+
         try:
             BACKENDS["mujoco"]()
         except BackendError:
             raise CliError("--backend mujoco: the mujoco backend is not available") from None
         except Exception:
-            pass        # implemented (it needs arguments): nao_hal builds it
+            pass  # implemented (it needs arguments): nao_hal builds it
     obstacles = None
     if args.obstacles:
         from wpg_core.planner import PlannerError, load_obstacles
+
         try:
-            load_obstacles(args.obstacles)          # the one-line error before anything starts
+            load_obstacles(args.obstacles)  # the one-line error before anything starts
         except PlannerError as exc:
             raise CliError(str(exc)) from None
         with open(args.obstacles, encoding="utf-8") as f:
@@ -92,20 +94,27 @@ def _cmd_demo(args) -> int:
         if not (math.isfinite(args.cmd_vel_time) and args.cmd_vel_time > 0):
             raise CliError(f"--cmd-vel-time {args.cmd_vel_time}: must be > 0 s")
     try:
-        goal, landmark = check_inputs(None if cmd_vel is not None else args.goal,
-                                      args.landmark, obstacles=obstacles)
+        goal, landmark = check_inputs(
+            None if cmd_vel is not None else args.goal, args.landmark, obstacles=obstacles
+        )
     except (ValueError, FootstepError) as exc:
         raise CliError(str(exc)) from None
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
     try:
-        summary = run_suite(out, goal=goal, landmark=landmark, obstacles=obstacles,
-                            cmd_vel=cmd_vel, cmd_vel_time=args.cmd_vel_time,
-                            realtime=args.realtime,
-                            timeout=args.timeout, plots=True,
-                            hal_params={"backend": args.backend,
-                                        "initial_posture": start_posture()})
+        summary = run_suite(
+            out,
+            goal=goal,
+            landmark=landmark,
+            obstacles=obstacles,
+            cmd_vel=cmd_vel,
+            cmd_vel_time=args.cmd_vel_time,
+            realtime=args.realtime,
+            timeout=args.timeout,
+            plots=True,
+            hal_params={"backend": args.backend, "initial_posture": start_posture()},
+        )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
         return 1
@@ -115,19 +124,47 @@ def _cmd_demo(args) -> int:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("demo", help="run the ROS 2 node suite on one walk (separate processes)")
-    p.add_argument("--goal", nargs=3, type=float, default=(0.5, 0.2, 0.5),
-                   metavar=("X", "Y", "THETA"), help="goal of the mid-stance frame (m, m, rad)")
-    p.add_argument("--landmark", nargs=3, type=float, default=None, metavar=("X", "Y", "Z"),
-                   help="world point the head looks at (default: params/pattern.yaml landmark)")
-    p.add_argument("--obstacles", default=None,
-                   help="obstacle file (the `wpg plan` format), sent on /wpg/obstacles")
-    p.add_argument("--cmd-vel", nargs=3, type=float, default=None, metavar=("VX", "VY", "WZ"),
-                   help="walk at this velocity (m/s, m/s, rad/s) on /cmd_vel instead of a goal")
-    p.add_argument("--cmd-vel-time", type=float, default=5.0,
-                   help="s of velocity walking before the zero twist that stops it")
+    p.add_argument(
+        "--goal",
+        nargs=3,
+        type=float,
+        default=(0.5, 0.2, 0.5),
+        metavar=("X", "Y", "THETA"),
+        help="goal of the mid-stance frame (m, m, rad)",
+    )
+    p.add_argument(
+        "--landmark",
+        nargs=3,
+        type=float,
+        default=None,
+        metavar=("X", "Y", "Z"),
+        help="world point the head looks at (default: params/pattern.yaml landmark)",
+    )
+    p.add_argument(
+        "--obstacles",
+        default=None,
+        help="obstacle file (the `wpg plan` format), sent on /wpg/obstacles",
+    )
+    p.add_argument(
+        "--cmd-vel",
+        nargs=3,
+        type=float,
+        default=None,
+        metavar=("VX", "VY", "WZ"),
+        help="walk at this velocity (m/s, m/s, rad/s) on /cmd_vel instead of a goal",
+    )
+    p.add_argument(
+        "--cmd-vel-time",
+        type=float,
+        default=5.0,
+        help="s of velocity walking before the zero twist that stops it",
+    )
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic")
-    p.add_argument("--realtime", action="store_true",
-                   help="real time (nao_hal's wall-clock timer) instead of lock-step sim time")
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="real time (nao_hal's wall-clock timer) instead of lock-step sim time",
+    )
     p.add_argument("--timeout", type=float, default=600.0, help="give up after this many s")
     p.add_argument("--out", default="demo_out", help="output directory (default demo_out)")
     p.set_defaults(func=_cmd_demo)

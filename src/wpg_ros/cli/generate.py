@@ -30,8 +30,13 @@ class GenerateError(ValueError):
     """Bad input to ``wpg generate`` (one line)."""
 
 
-def prepare(scenario: str | None, footsteps: str | None, params_file: str | None,
-            landmark, solver: str | None):
+def prepare(
+    scenario: str | None,
+    footsteps: str | None,
+    params_file: str | None,
+    landmark,
+    solver: str | None,
+):
     """Load and check everything; returns (generator, table, landmark, title)."""
     if (scenario is None) == (footsteps is None):
         raise GenerateError("give exactly one of --scenario or --footsteps")
@@ -98,14 +103,16 @@ def run(args) -> int:
 
     try:
         generator, table, landmark, title = prepare(
-            args.scenario, args.footsteps, args.params, args.landmark, args.solver)
+            args.scenario, args.footsteps, args.params, args.landmark, args.solver
+        )
     except GenerateError as exc:
         raise CliError(str(exc)) from None
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
-    result = generator.generate(table, landmark=landmark, stages=args.stages,
-                                progress=ProgressBar())
+    result = generator.generate(
+        table, landmark=landmark, stages=args.stages, progress=ProgressBar()
+    )
     summary = write_outputs(result, generator.nao, out, title)
     print(generate_text(title, summary, out))
     return 0
@@ -116,12 +123,21 @@ def add_parser(sub) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
     src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
-    p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                   help="world point the head keeps aiming at (default: the file's, or params)")
+    p.add_argument(
+        "--landmark",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="world point the head keeps aiming at (default: the file's, or params)",
+    )
     p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")
     p.add_argument("--solver", choices=("nullspace", "qp"), help="PIK solver (default params)")
-    p.add_argument("--stages", type=int, choices=(1, 2), default=2,
-                   help="1: preview + PIK only; 2: with the ZMP correction stage (default)")
+    p.add_argument(
+        "--stages",
+        type=int,
+        choices=(1, 2),
+        default=2,
+        help="1: preview + PIK only; 2: with the ZMP correction stage (default)",
+    )
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=run)
-

@@ -16,7 +16,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wpg",
         description="Walking pattern generator for NAO: footsteps -> ZMP preview control -> "
-                    "prioritized IK -> joint commands, offline or as a ROS 2 node suite.")
+        "prioritized IK -> joint commands, offline or as a ROS 2 node suite.",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for command in COMMANDS:
         command.add_parser(sub)

@@ -28,9 +28,13 @@ def run(args) -> int:
 
 def add_parser(sub) -> None:
     n = sub.add_parser("node", help="start one node of the suite alone (for a distributed graph)")
-    n.add_argument("name", help="nao_hal, footstep_planner, preview_controller, pik_stage1, "
-                                "pik_stage2, zmp_estimator or head_tracker")
-    n.add_argument("--params", help="nodes YAML (default params/nodes.yaml; nao_hal: "
-                                    "params/nao_hal.yaml)")
+    n.add_argument(
+        "name",
+        help="nao_hal, footstep_planner, preview_controller, pik_stage1, "
+        "pik_stage2, zmp_estimator or head_tracker",
+    )
+    n.add_argument(
+        "--params", help="nodes YAML (default params/nodes.yaml; nao_hal: params/nao_hal.yaml)"
+    )
     n.add_argument("ros_args", nargs="*", help="--ros-args ... (after --)")
     n.set_defaults(func=run)

@@ -36,8 +36,13 @@ def relative_steps(plan: FootstepPlan) -> list[list[float]]:
     soles = plan.soles()
     for prev, foot in zip(soles[:-1], soles[1:]):
         sx, sy = prev.to_local(foot.position)
-        rows.append([float(round(sx, 9)), float(round(sy, 9)),
-                     float(round(math.degrees(foot.theta - prev.theta), 9))])
+        rows.append(
+            [
+                float(round(sx, 9)),
+                float(round(sy, 9)),
+                float(round(math.degrees(foot.theta - prev.theta), 9)),
+            ]
+        )
     return rows
 
 
@@ -61,9 +66,11 @@ def _atomic_write(path: Path, write) -> None:
             os.unlink(tmp)
 
 
-def plot_plan(plan: FootstepPlan, nao, obstacles, landmark, goal, head_range: float,
-              path: Path) -> None:
+def plot_plan(
+    plan: FootstepPlan, nao, obstacles, landmark, goal, head_range: float, path: Path
+) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Polygon
@@ -78,13 +85,15 @@ def plot_plan(plan: FootstepPlan, nao, obstacles, landmark, goal, head_range: fl
         ax.add_patch(Polygon(sole_polygon(foot, nao), closed=True, fill=False, ec="k", lw=1.5))
     colors = {"left": "tab:blue", "right": "tab:red"}
     for foot in plan.steps:
-        ax.add_patch(Polygon(sole_polygon(foot, nao), closed=True, fill=False,
-                             ec=colors[foot.side], lw=0.8))
+        ax.add_patch(
+            Polygon(sole_polygon(foot, nao), closed=True, fill=False, ec=colors[foot.side], lw=0.8)
+        )
     pts = np.array([[f.x, f.y] for f in plan.soles()])
     ax.plot(pts[:, 0], pts[:, 1], ":", color="0.3", lw=0.7)
     ax.plot(goal[0], goal[1], "g*", ms=12, label="goal")
-    ax.arrow(goal[0], goal[1], 0.1 * math.cos(goal[2]), 0.1 * math.sin(goal[2]), color="g",
-             width=0.004)
+    ax.arrow(
+        goal[0], goal[1], 0.1 * math.cos(goal[2]), 0.1 * math.sin(goal[2]), color="g", width=0.004
+    )
     if landmark is not None:
         ax.plot(landmark[0], landmark[1], "m^", ms=10, label="landmark")
     ax.set_aspect("equal")
@@ -135,34 +144,55 @@ def run(args) -> int:
         raise CliError(f"--out {out}: expected a .yaml file")
     nao = NaoModel()
     try:
-        plan = plan_to_goal(initial_stance(), goal, params, nao, obstacles=obstacles,
-                            landmark=landmark, config=cfg)
+        plan = plan_to_goal(
+            initial_stance(), goal, params, nao, obstacles=obstacles, landmark=landmark, config=cfg
+        )
     except FootstepError as exc:
         raise CliError(str(exc)) from None
     if not plan.steps:
         raise CliError(f"--goal {args.goal}: the robot already stands there; nothing to plan")
-    _atomic_write(out, lambda p: p.write_text(
-        yaml.safe_dump(table_dict(plan, landmark), sort_keys=False, default_flow_style=None),
-        encoding="utf-8"))
+    _atomic_write(
+        out,
+        lambda p: p.write_text(
+            yaml.safe_dump(table_dict(plan, landmark), sort_keys=False, default_flow_style=None),
+            encoding="utf-8",
+        ),
+    )
     png = out.with_suffix(".png")
-    _atomic_write(png, lambda p: plot_plan(plan, nao, obstacles, landmark, goal,
-                                           plan.head_yaw_range, p))
-    print(f"{len(plan.steps)} steps, cost {plan.cost:.2f}, {plan.expansions} expansions -> "
-          f"{out}, {png}")
+    _atomic_write(
+        png, lambda p: plot_plan(plan, nao, obstacles, landmark, goal, plan.head_yaw_range, p)
+    )
+    print(
+        f"{len(plan.steps)} steps, cost {plan.cost:.2f}, {plan.expansions} expansions -> "
+        f"{out}, {png}"
+    )
     if landmark is not None and not plan.landmark_visible:
         worst = float(np.max(np.abs(plan.head_yaw)))
-        print(f"warning: no plan keeps the landmark in view: the head would need "
-              f"{math.degrees(worst):.0f} deg of yaw (HeadYaw range "
-              f"±{math.degrees(plan.head_yaw_range):.0f} deg)")
+        print(
+            f"warning: no plan keeps the landmark in view: the head would need "
+            f"{math.degrees(worst):.0f} deg of yaw (HeadYaw range "
+            f"±{math.degrees(plan.head_yaw_range):.0f} deg)"
+        )
     return 0
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan footsteps to a goal pose -> footstep table + top view")
-    p.add_argument("--goal", nargs=3, type=float, required=True, metavar=("X", "Y", "THETA"),
-                   help="goal of the mid-stance frame in world (m, m, rad)")
-    p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                   help="world point to keep within the head's yaw range")
+    p.add_argument(
+        "--goal",
+        nargs=3,
+        type=float,
+        required=True,
+        metavar=("X", "Y", "THETA"),
+        help="goal of the mid-stance frame in world (m, m, rad)",
+    )
+    p.add_argument(
+        "--landmark",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="world point to keep within the head's yaw range",
+    )
     p.add_argument("--obstacles", help="obstacle file (YAML, see docs/interfaces.md)")
     p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")
     p.add_argument("--planner", help="planner parameters YAML (default params/planner.yaml)")

@@ -28,11 +28,17 @@ import numpy as np
 
 from wpg_core.footsteps import SCENARIOS
 
-os.environ.setdefault("MUJOCO_GL", "egl")   # before mujoco is first imported
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
 
 #: what ``--run`` reads of run.mcap
-RUN_TOPICS = ("/joint_commands", "/wpg/base_pose", "/wpg/zmp/reference", "/wpg/zmp/preview",
-              "/wpg/zmp/real", "/landmark")
+RUN_TOPICS = (
+    "/joint_commands",
+    "/wpg/base_pose",
+    "/wpg/zmp/reference",
+    "/wpg/zmp/preview",
+    "/wpg/zmp/real",
+    "/landmark",
+)
 
 
 class SimulateError(ValueError):
@@ -63,8 +69,9 @@ def walk_from_run(run_dir: Path, nao):
     joints, base = run.topic("/joint_commands"), run.topic("/wpg/base_pose")
     samples = sorted(set(joints) & set(base))
     if len(samples) < 3:
-        raise SimulateError(f"--run {run_dir}: fewer than 3 samples with joint commands and "
-                            "base poses")
+        raise SimulateError(
+            f"--run {run_dir}: fewer than 3 samples with joint commands and base poses"
+        )
     times = np.array(samples) * run.sample_ns * 1e-9
     T = float(np.median(np.diff(times)))
     q = np.array([np.concatenate([base[k], joints[k]]) for k in samples])
@@ -86,11 +93,16 @@ def walk_from_run(run_dir: Path, nao):
     if not np.isfinite(zmp_real).all():
         zmp_real = walk_zmp(nao, q, T, 0.0)
     return SimpleNamespace(
-        times=times, zmp_ref=zmp("/wpg/zmp/reference"), zmp_pc=zmp("/wpg/zmp/preview"),
-        final=SimpleNamespace(q=q, zmp_real=zmp_real), phase=np.array(phase),
-        landmark=np.asarray(run.landmark if run.landmark is not None
-                            else load_pattern_params(None).landmark, float),
-        timeline=SimpleNamespace(sample_time=T))
+        times=times,
+        zmp_ref=zmp("/wpg/zmp/reference"),
+        zmp_pc=zmp("/wpg/zmp/preview"),
+        final=SimpleNamespace(q=q, zmp_real=zmp_real),
+        phase=np.array(phase),
+        landmark=np.asarray(
+            run.landmark if run.landmark is not None else load_pattern_params(None).landmark, float
+        ),
+        timeline=SimpleNamespace(sample_time=T),
+    )
 
 
 def planned_walk(args):
@@ -100,17 +112,20 @@ def planned_walk(args):
 
     try:
         generator, table, landmark, title = prepare(
-            args.scenario, args.footsteps, args.params, args.landmark, args.solver)
+            args.scenario, args.footsteps, args.params, args.landmark, args.solver
+        )
     except GenerateError as exc:
         raise SimulateError(str(exc)) from None
-    result = generator.generate(table, landmark=landmark, stages=args.stages,
-                                progress=ProgressBar())
+    result = generator.generate(
+        table, landmark=landmark, stages=args.stages, progress=ProgressBar()
+    )
     return result, generator.nao, title
 
 
 # -- pictures ---------------------------------------------------------------------------------
 def plot_zmp(result, run, axis: int, path: Path, title: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -119,12 +134,24 @@ def plot_zmp(result, run, axis: int, path: Path, title: str) -> None:
     fig, ax = plt.subplots(figsize=(10, 4))
     ax.plot(t, result.zmp_ref[:, axis], color="0.2", lw=1.2, label="ZMP_ref")
     ax.plot(t, result.zmp_pc[:, axis], color="tab:blue", lw=1, ls="--", label="ZMP_pc")
-    ax.plot(t, result.final.zmp_real[:, axis], color="tab:green", lw=1,
-            label="planned multibody ZMP")
-    ax.plot(run.times[:n], run.zmp_measured[:n, axis], color="tab:red", lw=1.2,
-            label="measured ZMP (FSR, physics)")
-    ax.plot(run.times[:n], run.zmp_contact[:n, axis], color="tab:orange", lw=0.7, alpha=0.7,
-            label="true centre of pressure (physics)")
+    ax.plot(
+        t, result.final.zmp_real[:, axis], color="tab:green", lw=1, label="planned multibody ZMP"
+    )
+    ax.plot(
+        run.times[:n],
+        run.zmp_measured[:n, axis],
+        color="tab:red",
+        lw=1.2,
+        label="measured ZMP (FSR, physics)",
+    )
+    ax.plot(
+        run.times[:n],
+        run.zmp_contact[:n, axis],
+        color="tab:orange",
+        lw=0.7,
+        alpha=0.7,
+        label="true centre of pressure (physics)",
+    )
     if run.fell:
         ax.axvline(run.fell_time, color="k", ls=":", label="fell")
     ax.set_xlabel("t (s)")
@@ -170,6 +197,7 @@ def render_frames(run, ks, landmark, width=480, height=400):
 def write_walk_pictures(result, run, nao, path: Path, title: str, frames: int = 6) -> str:
     """``path``: the walk strip; returns 'mujoco' or 'matplotlib' (the fallback used)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -179,11 +207,18 @@ def write_walk_pictures(result, run, nao, path: Path, title: str, frames: int = 
     except Exception:  # no OpenGL context (EGL/OSMesa missing): stick figures instead
         from wpg_ros.recording.plots import plot_stick_strip
 
-        view = SimpleNamespace(times=run.times, final=SimpleNamespace(q=run.q),
-                               landmark=result.landmark)
-        plot_stick_strip(SimpleNamespace(times=view.times[ks], final=SimpleNamespace(
-            q=run.q[ks]), landmark=view.landmark), nao, path, f"{title} (physics)",
-            frames=len(ks))
+        view = SimpleNamespace(
+            times=run.times, final=SimpleNamespace(q=run.q), landmark=result.landmark
+        )
+        plot_stick_strip(
+            SimpleNamespace(
+                times=view.times[ks], final=SimpleNamespace(q=run.q[ks]), landmark=view.landmark
+            ),
+            nao,
+            path,
+            f"{title} (physics)",
+            frames=len(ks),
+        )
         return "matplotlib"
     fig, axes = plt.subplots(1, len(images), figsize=(2.6 * len(images), 2.5))
     for ax, img, k in zip(np.atleast_1d(axes), images, ks):
@@ -203,11 +238,16 @@ def _series(run) -> dict:
         a = np.round(np.asarray(a, dtype=float), nd)
         return np.where(np.isfinite(a), a, None).tolist()
 
-    return {"times": arr(run.times, 4), "zmp_measured": arr(run.zmp_measured),
-            "zmp_contact": arr(run.zmp_contact), "fsr": arr(run.fsr, 3),
-            "contacts_right_left": run.contacts.astype(int).tolist(),
-            "base_pose": arr(run.q[:, :7]), "base_height": arr(run.base_height),
-            "tilt": arr(run.tilt)}
+    return {
+        "times": arr(run.times, 4),
+        "zmp_measured": arr(run.zmp_measured),
+        "zmp_contact": arr(run.zmp_contact),
+        "fsr": arr(run.fsr, 3),
+        "contacts_right_left": run.contacts.astype(int).tolist(),
+        "base_pose": arr(run.q[:, :7]),
+        "base_height": arr(run.base_height),
+        "tilt": arr(run.tilt),
+    }
 
 
 def write_outputs(result, run, nao, out: Path, title: str, source: str) -> dict:
@@ -221,8 +261,9 @@ def write_outputs(result, run, nao, out: Path, title: str, source: str) -> dict:
         (tmp / "plots").mkdir()
         plot_zmp(result, run, 0, tmp / "plots" / "zmp_x.png", title)
         plot_zmp(result, run, 1, tmp / "plots" / "zmp_y.png", title)
-        summary["pictures"] = write_walk_pictures(result, run, nao, tmp / "plots" / "walk.png",
-                                                  title)
+        summary["pictures"] = write_walk_pictures(
+            result, run, nao, tmp / "plots" / "walk.png", title
+        )
         doc = {"summary": summary, "series": _series(run)}
         (tmp / "sim.json").write_text(json.dumps(doc, indent=1) + "\n")
         (out / "plots").mkdir(exist_ok=True)
@@ -270,14 +311,28 @@ def add_parser(sub) -> None:
     src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
     src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
     src.add_argument("--run", help="a previous run's directory (its run.mcap)")
-    p.add_argument("--landmark", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                   help="world point the head keeps aiming at (default: the file's, or params)")
+    p.add_argument(
+        "--landmark",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="world point the head keeps aiming at (default: the file's, or params)",
+    )
     p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")
     p.add_argument("--physics", help="physics parameters YAML (default params/physics.yaml)")
     p.add_argument("--solver", choices=("nullspace", "qp"), help="PIK solver (default params)")
-    p.add_argument("--stages", type=int, choices=(1, 2), default=2,
-                   help="1: preview + PIK only; 2: with the ZMP correction stage (default)")
-    p.add_argument("--hold", type=float, default=1.0,
-                   help="seconds the last posture is held after the walk (default 1)")
+    p.add_argument(
+        "--stages",
+        type=int,
+        choices=(1, 2),
+        default=2,
+        help="1: preview + PIK only; 2: with the ZMP correction stage (default)",
+    )
+    p.add_argument(
+        "--hold",
+        type=float,
+        default=1.0,
+        help="seconds the last posture is held after the walk (default 1)",
+    )
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=run)

@@ -61,7 +61,7 @@ class HalBackend(abc.ABC):
         """Foot force sensors and IMU after the last reset/apply, or None if not measured."""
         return None
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (optional hook: most backends hold nothing)
         """Release resources (sockets, simulators)."""
 
 
@@ -141,11 +141,17 @@ class MujocoBackend(HalBackend):
             xy = self.nao.fsr[side]
             # Normal forces along the sole z axis at the FSR points (sole plane): F = (0, 0, Σf),
             # τ = Σ p_i × f_i = (Σ y_i f_i, -Σ x_i f_i, 0) about the sole origin.
-            wrench[side] = (np.array([0.0, 0.0, f.sum()]),
-                            np.array([xy[:, 1] @ f, -(xy[:, 0] @ f), 0.0]))
-        return BackendSensors(fsr=st.fsr.copy(), foot_wrench=wrench,
-                              imu_orientation=st.imu_orientation.copy(), gyro=st.gyro.copy(),
-                              accelerometer=st.accelerometer.copy())
+            wrench[side] = (
+                np.array([0.0, 0.0, f.sum()]),
+                np.array([xy[:, 1] @ f, -(xy[:, 0] @ f), 0.0]),
+            )
+        return BackendSensors(
+            fsr=st.fsr.copy(),
+            foot_wrench=wrench,
+            imu_orientation=st.imu_orientation.copy(),
+            gyro=st.gyro.copy(),
+            accelerometer=st.accelerometer.copy(),
+        )
 
 
 BACKENDS: dict[str, type[HalBackend]] = {"kinematic": KinematicBackend, "mujoco": MujocoBackend}
@@ -156,5 +162,7 @@ def make_backend(name: str, **kwargs) -> HalBackend:
     try:
         cls = BACKENDS[name]
     except KeyError:
-        raise BackendError(f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)}") from None
+        raise BackendError(
+            f"unknown backend {name!r}; choose one of {', '.join(BACKENDS)}"
+        ) from None
     return cls(**kwargs)

@@ -27,7 +27,8 @@ Modes (parameter ``mode``):
   has not arrived counts as a missed deadline (``missed_deadlines`` in ``/diagnostics``;
   bench/ros.py).
 
-Run: ``python -m wpg_ros.hal.nao_hal --ros-args --params-file params/nao_hal.yaml -p mode:=realtime``
+Run: ``python -m wpg_ros.hal.nao_hal --ros-args --params-file params/nao_hal.yaml
+-p mode:=realtime``
 """
 
 from __future__ import annotations
@@ -39,9 +40,19 @@ from rclpy.clock import Clock, ClockType
 
 from wpg_core.joints import JOINT_NAMES
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import joint_positions, joint_state_cdr, pose_stamped_from_se3, time_from_ns
-from wpg_msgs_py.topics import (BASE_POSE_MEASURED, CLOCK_TOPIC, FRAME_WORLD, JOINT_COMMANDS,
-                                JOINT_STATES)
+from wpg_msgs_py.convert import (
+    joint_positions,
+    joint_state_cdr,
+    pose_stamped_from_se3,
+    time_from_ns,
+)
+from wpg_msgs_py.topics import (
+    BASE_POSE_MEASURED,
+    CLOCK_TOPIC,
+    FRAME_WORLD,
+    JOINT_COMMANDS,
+    JOINT_STATES,
+)
 from wpg_ros.hal.backends import make_backend
 from wpg_ros.hal.safety import FilterResult, SafetyFilter
 from wpg_ros.hal.sensors import SensorPublisher
@@ -65,8 +76,9 @@ class NaoHal(WpgNode):
         self.publish_clock = p["publish_clock"]
         model = self.nao
         if tuple(model.joint_names) != JOINT_NAMES:
-            raise ParameterError(f"model_params {p['model_params']!r}: its joint order differs "
-                                 "from the interface's")
+            raise ParameterError(
+                f"model_params {p['model_params']!r}: its joint order differs from the interface's"
+            )
         q0 = np.asarray(p["initial_posture"], dtype=float)
         if q0.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q0)):
             raise ParameterError(f"initial_posture must be {len(JOINT_NAMES)} finite angles (rad)")
@@ -76,16 +88,22 @@ class NaoHal(WpgNode):
         self.velocity = np.zeros_like(self.measured)
 
         self.tick = 0
-        self.counters = {"rejected_commands": 0, "watchdog_events": 0, "clamped_commands": 0,
-                         "rate_limited_ticks": 0, "commands": 0, "missed_deadlines": 0}
-        self._last_command_tick = -1                # newest command's sample (its stamp / T)
+        self.counters = {
+            "rejected_commands": 0,
+            "watchdog_events": 0,
+            "clamped_commands": 0,
+            "rate_limited_ticks": 0,
+            "commands": 0,
+            "missed_deadlines": 0,
+        }
+        self._last_command_tick = -1  # newest command's sample (its stamp / T)
         self.last_missed_tick = -1
-        self._ahead: dict[int, np.ndarray] = {}     # realtime: commands for later ticks
+        self._ahead: dict[int, np.ndarray] = {}  # realtime: commands for later ticks
         self._wall = time.monotonic
         self._last_command_wall: float | None = None
         self._last_tick_wall = self._wall()
-        self._target: np.ndarray | None = None      # newest valid command (realtime)
-        self._error: str | None = None              # reason of the last refused command
+        self._target: np.ndarray | None = None  # newest valid command (realtime)
+        self._error: str | None = None  # reason of the last refused command
         self._in_watchdog = False
 
         self.pub_states = self.publisher(JOINT_STATES)
@@ -122,7 +140,7 @@ class NaoHal(WpgNode):
         self.counters["commands"] += 1
         try:
             target = joint_positions(msg)
-            k = round(cdr.header_of(msg)[0] / self.period_ns)    # the tick it is for
+            k = round(cdr.header_of(msg)[0] / self.period_ns)  # the tick it is for
             self._last_command_tick = max(self._last_command_tick, k)
             self._error = None
         except ValueError as exc:
@@ -133,10 +151,10 @@ class NaoHal(WpgNode):
             self._target = target
             self._step(target, watchdog=False)
         elif target is not None and self.publish_clock and k > self.tick:
-            self._ahead[k] = target   # computed ahead (command_lead): kept for its own tick
+            self._ahead[k] = target  # computed ahead (command_lead): kept for its own tick
         else:
-            self._target = target     # for this tick (or unstamped): the next tick applies it;
-                                      # None after a refused command: hold
+            self._target = target  # for this tick (or unstamped): the next tick applies it;
+            # None after a refused command: hold
 
     def _on_watchdog_timer(self) -> None:
         if self._watchdog_expired():
@@ -149,8 +167,11 @@ class NaoHal(WpgNode):
             for old in [j for j in self._ahead if j < self.tick]:
                 del self._ahead[old]
         # deadline: the command answering the state of this tick came within the period
-        if self.publish_clock and self._last_command_tick >= 0 and (
-                self._last_command_tick < self.tick):
+        if (
+            self.publish_clock
+            and self._last_command_tick >= 0
+            and (self._last_command_tick < self.tick)
+        ):
             self.counters["missed_deadlines"] += 1
             self.last_missed_tick = self.tick
         watchdog = self._watchdog_expired()
@@ -186,24 +207,36 @@ class NaoHal(WpgNode):
         self.pub_sensors.publish(self.backend.sensors(), stamp)
 
     def _report(self, result: FilterResult, watchdog: bool) -> None:
-        values = dict(self.counters, tick=self.tick, sim_time=f"{self.sim_time_ns * 1e-9:.3f}",
-                      last_missed_tick=self.last_missed_tick)
+        values = dict(
+            self.counters,
+            tick=self.tick,
+            sim_time=f"{self.sim_time_ns * 1e-9:.3f}",
+            last_missed_tick=self.last_missed_tick,
+        )
         if self._error is not None:
             self.diagnostics.update("ERROR", self._error, **values)
         elif watchdog and self.counters["commands"] == 0:
             # nothing is due before the first command: holding the start posture is no fault
-            self.diagnostics.update("OK", "holding the initial posture, waiting for "
-                                    "/joint_commands", **values)
+            self.diagnostics.update(
+                "OK", "holding the initial posture, waiting for /joint_commands", **values
+            )
         elif watchdog:
             self.diagnostics.update(
-                "WARN", f"watchdog: no /joint_commands for {self.watchdog_periods} periods, "
-                        "holding the last safe posture", **values)
+                "WARN",
+                f"watchdog: no /joint_commands for {self.watchdog_periods} periods, "
+                "holding the last safe posture",
+                **values,
+            )
         elif result.clamped:
-            self.diagnostics.update("WARN", "command clamped to joint limits: "
-                                    + ", ".join(result.clamped), **values)
+            self.diagnostics.update(
+                "WARN", "command clamped to joint limits: " + ", ".join(result.clamped), **values
+            )
         elif result.rate_limited:
-            self.diagnostics.update("WARN", "command rate-limited by velocity limits: "
-                                    + ", ".join(result.rate_limited), **values)
+            self.diagnostics.update(
+                "WARN",
+                "command rate-limited by velocity limits: " + ", ".join(result.rate_limited),
+                **values,
+            )
         else:
             self.diagnostics.update("OK", "tracking /joint_commands", **values)
 

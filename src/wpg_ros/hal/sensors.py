@@ -1,11 +1,13 @@
 """Foot force sensors and IMU of a nao_hal backend as ROS messages (published by nao_hal when the
 backend measures them, e.g. ``backend:=mujoco``).
 
-| topic | type | meaning |
-|---|---|---|
-| ``/wpg/foot_wrench/left``, ``/wpg/foot_wrench/right`` | geometry_msgs/WrenchStamped | each foot's load from its 4 FSRs, in its sole frame (``l_sole``/``r_sole``) about the sole origin: force (0, 0, Σf), torque (Σ y f, −Σ x f, 0) |
-| ``/wpg/fsr`` | sensor_msgs/JointState | the 8 raw FSR forces (N) in ``effort``, ``name`` = LFsrFL … RFsrRR (LoLA order) |
-| ``/imu`` | sensor_msgs/Imu | torso IMU: orientation (world), angular velocity, linear acceleration (specific force), frame ``imu`` |
+- ``/wpg/foot_wrench/left``, ``/wpg/foot_wrench/right`` (geometry_msgs/WrenchStamped): each
+  foot's load from its 4 FSRs, in its sole frame (``l_sole``/``r_sole``) about the sole origin:
+  force (0, 0, Σf), torque (Σ y f, −Σ x f, 0);
+- ``/wpg/fsr`` (sensor_msgs/JointState): the 8 raw FSR forces (N) in ``effort``, ``name`` =
+  LFsrFL … RFsrRR (LoLA order);
+- ``/imu`` (sensor_msgs/Imu): torso IMU: orientation (world), angular velocity, linear
+  acceleration (specific force), frame ``imu``.
 
 Why JointState for the raw FSRs: it is the common_interfaces message with a header stamp (sim
 time in lock-step, needed to align samples in a recording) *and* a name per value, so the 8
@@ -20,7 +22,6 @@ from sensor_msgs.msg import Imu, JointState
 
 from wpg_msgs_py.convert import to_time
 from wpg_msgs_py.topics import FOOT_WRENCH, FSR, IMU, Topic
-
 from wpg_ros.hal.backends import FSR_NAMES, BackendSensors
 
 SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
@@ -76,6 +77,7 @@ class SensorPublisher:
         if s.foot_wrench is not None:
             for side, (force, torque) in s.foot_wrench.items():
                 self._pub(FOOT_WRENCH[side]).publish(
-                    wrench_message(force, torque, stamp, SOLE_FRAME[side]))
+                    wrench_message(force, torque, stamp, SOLE_FRAME[side])
+                )
         if s.imu_orientation is not None:
             self._pub(IMU).publish(imu_message(s, stamp))

@@ -12,8 +12,8 @@ Inputs:
 * ``/cmd_vel``: velocity walking (:mod:`wpg_core.velocity`): ``cmd_vel_steps`` steps of the
   twist then the steps that close the stance, replanned at every footstep boundary with the
   newest twist (a twist that changes while walking waits for that boundary: one replan per
-  step at most); a zero twist closes the stance and stops at once. A goal or explicit footsteps end the
-  velocity walk (and a twist ends a goal walk), from the next boundary.
+  step at most); a zero twist closes the stance and stops at once. A goal or explicit
+  footsteps end the velocity walk (and a twist ends a goal walk), from the next boundary.
 * ``/wpg/obstacles`` (visualization_msgs/MarkerArray, latched) and ``/landmark``: used by the
   next goal.
 
@@ -38,11 +38,24 @@ from wpg_core.planner import PlannerError, PlannerLimits, obstacles_from_dict, p
 from wpg_core.replanning import PlannerState, PlanRequest, Replanner
 from wpg_core.velocity import Twist
 from wpg_msgs_py import cdr
-from wpg_msgs_py.convert import (obstacles_from_markers, point_from_msg, soles_from_pose_array,
-                                 twist_from_msg, xytheta_from_pose)
+from wpg_msgs_py.convert import (
+    obstacles_from_markers,
+    point_from_msg,
+    soles_from_pose_array,
+    twist_from_msg,
+    xytheta_from_pose,
+)
 from wpg_msgs_py.pipeline import footsteps_msg, sample_index
-from wpg_msgs_py.topics import (CMD_VEL, FOOTSTEP_GOALS, FOOTSTEPS, GOAL_POSE, JOINT_COMMANDS,
-                                JOINT_STATES, LANDMARK, OBSTACLES)
+from wpg_msgs_py.topics import (
+    CMD_VEL,
+    FOOTSTEP_GOALS,
+    FOOTSTEPS,
+    GOAL_POSE,
+    JOINT_COMMANDS,
+    JOINT_STATES,
+    LANDMARK,
+    OBSTACLES,
+)
 from wpg_ros.runtime.node_base import WpgNode
 
 
@@ -60,9 +73,14 @@ class FootstepPlannerNode(WpgNode):
         # the worker thread wakes the executor when a search ends (trigger() is thread-safe)
         search_done = self.create_guard_condition(lambda: self.replanner.search_done())
         self.replanner = Replanner(
-            self.state, p["planning_lead_samples"], self.step_period, self.cmd_vel_steps,
-            report=self.diagnostics.update, wake=search_done.trigger,
-            publish=lambda plan, start: self.pub.publish(footsteps_msg(plan, start, self.t_ns)))
+            self.state,
+            p["planning_lead_samples"],
+            self.step_period,
+            self.cmd_vel_steps,
+            report=self.diagnostics.update,
+            wake=search_done.trigger,
+            publish=lambda plan, start: self.pub.publish(footsteps_msg(plan, start, self.t_ns)),
+        )
         self.obstacles: list = []
         self.landmark = None
         self.subscription(GOAL_POSE, self._on_goal)
@@ -75,7 +93,7 @@ class FootstepPlannerNode(WpgNode):
         # plans only once the pipeline runs (its first joint command)
         self.running = False
         self._first_cmd = self.subscription(JOINT_COMMANDS, self._on_first_command, raw=True)
-        self.lead = self.pattern.preview.horizon + 1   # at least (see preview_controller)
+        self.lead = self.pattern.preview.horizon + 1  # at least (see preview_controller)
         self.tick: int | None = None
         self.diagnostics.update("OK", "standing, waiting for a goal")
 
@@ -103,10 +121,19 @@ class FootstepPlannerNode(WpgNode):
 
         def make(stance, first):
             try:
-                return plan_to_goal(stance, goal, self.pattern, self.nao, self.limits,
-                                    first=first, obstacles=obstacles, landmark=landmark).steps
+                return plan_to_goal(
+                    stance,
+                    goal,
+                    self.pattern,
+                    self.nao,
+                    self.limits,
+                    first=first,
+                    obstacles=obstacles,
+                    landmark=landmark,
+                ).steps
             except FootstepError as exc:
                 raise FootstepError(f"goal {np.round(goal, 4).tolist()}: {exc}") from None
+
         self.replanner.submit(PlanRequest(f"goal {np.round(goal, 3).tolist()}", make, slow=True))
 
     def _on_footstep_goals(self, msg) -> None:
@@ -119,7 +146,7 @@ class FootstepPlannerNode(WpgNode):
             return
 
         def make(stance, first):
-            if first is None:      # the foot whose sole is nearer to step 1
+            if first is None:  # the foot whose sole is nearer to step 1
                 d = {s: np.linalg.norm(stance[s].position - rows[0, :2]) for s in stance}
                 first = min(d, key=d.get)
             steps, side = [], first
@@ -127,6 +154,7 @@ class FootstepPlannerNode(WpgNode):
                 steps.append(Footstep(side, float(r[0]), float(r[1]), float(r[2])))
                 side = other(side)
             return steps
+
         self.replanner.submit(PlanRequest(f"{len(rows)} footsteps", make))
 
     def _on_cmd_vel(self, msg) -> None:
@@ -139,20 +167,23 @@ class FootstepPlannerNode(WpgNode):
 
     def _on_obstacles(self, msg) -> None:
         try:
-            self.obstacles = obstacles_from_dict({"obstacles": obstacles_from_markers(msg)},
-                                                 OBSTACLES.name)
+            self.obstacles = obstacles_from_dict(
+                {"obstacles": obstacles_from_markers(msg)}, OBSTACLES.name
+            )
         except (ValueError, PlannerError) as exc:
-            self.diagnostics.update("ERROR", f"/wpg/obstacles refused (keeping the "
-                                    f"{len(self.obstacles)} known): {exc}")
+            self.diagnostics.update(
+                "ERROR", f"/wpg/obstacles refused (keeping the {len(self.obstacles)} known): {exc}"
+            )
             return
-        self.diagnostics.update("OK", f"{len(self.obstacles)} obstacles",
-                                obstacles=len(self.obstacles))
+        self.diagnostics.update(
+            "OK", f"{len(self.obstacles)} obstacles", obstacles=len(self.obstacles)
+        )
 
     def _on_landmark(self, msg) -> None:
         try:
             self.landmark = point_from_msg(msg)
         except ValueError:
-            pass                                     # head_tracker reports a bad landmark
+            pass  # head_tracker reports a bad landmark
 
     def _on_first_command(self, data: bytes) -> None:
         if not self.running:

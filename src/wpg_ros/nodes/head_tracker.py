@@ -31,22 +31,30 @@ class HeadTrackerNode(WpgNode):
         super().__init__(params_file=params_file, **kwargs)
         nao, p = self.nao, self.params
         iy, ip = nao.joint_index["HeadYaw"], nao.joint_index["HeadPitch"]
-        self.gaze = GazeSmoother(self.pattern.landmark, self.pattern.sample_time,
-                                 p["angular_speed"], p["head_height"],
-                                 (nao.lower[iy], nao.upper[iy]), (nao.lower[ip], nao.upper[ip]),
-                                 p["range_margin"])
+        self.gaze = GazeSmoother(
+            self.pattern.landmark,
+            self.pattern.sample_time,
+            p["angular_speed"],
+            p["head_height"],
+            (nao.lower[iy], nao.upper[iy]),
+            (nao.lower[ip], nao.upper[ip]),
+            p["range_margin"],
+        )
         self.pub = self.publisher(GAZE_TARGET)
         self._next: int | None = None
         self.subscription(LANDMARK, self._on_landmark)
-        self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)   # CDR bytes (wpg_msgs_py.cdr)
-        self.diagnostics.update("OK", "aiming at the default landmark",
-                                landmark=self.gaze.landmark.tolist())
+        self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)  # CDR bytes (wpg_msgs_py.cdr)
+        self.diagnostics.update(
+            "OK", "aiming at the default landmark", landmark=self.gaze.landmark.tolist()
+        )
 
     def _on_landmark(self, msg) -> None:
         p = np.array([msg.point.x, msg.point.y, msg.point.z])
         if not np.all(np.isfinite(p)):
-            self.diagnostics.update("ERROR", f"/landmark refused: {p.tolist()} is not finite; "
-                                    "keeping the previous landmark")
+            self.diagnostics.update(
+                "ERROR",
+                f"/landmark refused: {p.tolist()} is not finite; keeping the previous landmark",
+            )
             return
         self.gaze.landmark = p
         self.diagnostics.update("OK", "tracking a new landmark", landmark=p.tolist())
@@ -66,8 +74,9 @@ class HeadTrackerNode(WpgNode):
         if self._next is None:
             self.pub.publish(point_stamped_cdr(self.gaze.aim, j * self.t_ns))
         elif j != self._next:
-            self.diagnostics.update("ERROR", f"stage-1 tasks of sample {j} arrived, expected "
-                                    f"{self._next}")
+            self.diagnostics.update(
+                "ERROR", f"stage-1 tasks of sample {j} arrived, expected {self._next}"
+            )
         self._next = j + 1
         yl, yr = feet["left"][3], feet["right"][3]
         heading = yr + 0.5 * float(wrap_angle(yl - yr))
@@ -77,12 +86,17 @@ class HeadTrackerNode(WpgNode):
             if self.gaze.warning:
                 self.diagnostics.update("WARN", self.gaze.warning)
             else:
-                self.diagnostics.update("OK", "tracking the landmark",
-                                        landmark=self.gaze.landmark.tolist())
+                self.diagnostics.update(
+                    "OK", "tracking the landmark", landmark=self.gaze.landmark.tolist()
+                )
         self.pub.publish(point_stamped_cdr(aim, (j + 1) * self.t_ns))
         if j % 100 == 0 and self.gaze.warning is None:
-            self.diagnostics.update("OK", "tracking the landmark",
-                                    landmark=self.gaze.landmark.tolist(), **self.tick_timer.values())
+            self.diagnostics.update(
+                "OK",
+                "tracking the landmark",
+                landmark=self.gaze.landmark.tolist(),
+                **self.tick_timer.values(),
+            )
 
 
 main = HeadTrackerNode.main

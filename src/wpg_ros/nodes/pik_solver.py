@@ -10,8 +10,9 @@ previous solution.
 
 Faults: a task stack with a non-finite target, an IK that does not converge (and ends with a task
 error above the accuracy targets ``accept_*``: 1 mm, 0.5 deg, 1 deg; a near miss is used and
-counted), or a non-finite or out-of-limits solution -> the previous safe solution is published again, ERROR on /diagnostics,
-and the node holds that posture for the rest of the run (the walk stops; restart to walk again).
+counted), or a non-finite or out-of-limits solution -> the previous safe solution is
+published again, ERROR on /diagnostics, and the node holds that posture for the rest of the run
+(the walk stops; restart to walk again).
 Stage 2 also holds when a stage-1 node reports ERROR. No published joint angle is ever outside
 the model's limits.
 
@@ -35,8 +36,16 @@ from wpg_core.pattern import PikStream, standing_configuration
 from wpg_msgs_py import cdr
 from wpg_msgs_py.convert import joint_state_cdr
 from wpg_msgs_py.pipeline import PipelineError, base_pose_cdr, sample_index, tasks_from_msg
-from wpg_msgs_py.topics import (BASE_POSE, DIAGNOSTICS, GAZE_TARGET, JOINT_COMMANDS,
-                                STAGE1_BASE, STAGE1_JOINTS, STAGE1_TASKS, STAGE2_TASKS)
+from wpg_msgs_py.topics import (
+    BASE_POSE,
+    DIAGNOSTICS,
+    GAZE_TARGET,
+    JOINT_COMMANDS,
+    STAGE1_BASE,
+    STAGE1_JOINTS,
+    STAGE1_TASKS,
+    STAGE2_TASKS,
+)
 from wpg_ros.runtime.node_base import WpgNode, run_node
 from wpg_ros.runtime.parameters import ParameterError
 
@@ -130,7 +139,7 @@ class PikSolverNode(WpgNode):
                     self._set_fault(f"sample {j}: {fault}")
                 else:
                     q = res.q
-        if q is None:                      # hold the last safe solution
+        if q is None:  # hold the last safe solution
             q = self.safe_q
             self.stream.q = self.safe_q.copy()
         else:
@@ -138,14 +147,16 @@ class PikSolverNode(WpgNode):
         self.pub_q.publish(joint_state_cdr(q[7:], j * self.t_ns))
         self.pub_base.publish(base_pose_cdr(q, j, self.t_ns))
         if j % 100 == 0 and self.fault is None:
-            self.diagnostics.update("OK", "solving", sample=j, **self.counts,
-                                    **self.tick_timer.values())
+            self.diagnostics.update(
+                "OK", "solving", sample=j, **self.counts, **self.tick_timer.values()
+            )
 
     def _set_fault(self, message: str) -> None:
         if self.fault is None:
             self.fault = message
-            self.diagnostics.update("ERROR", f"{message}; holding the last safe posture",
-                                    **self.counts)
+            self.diagnostics.update(
+                "ERROR", f"{message}; holding the last safe posture", **self.counts
+            )
 
 
 def main(args=None) -> int:

@@ -21,8 +21,8 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from wpg_msgs_py.qos import deep
-from wpg_msgs_py.topics import BY_NAME, CLOCK_TOPIC, TOPICS, Topic, topic as lookup
-
+from wpg_msgs_py.topics import BY_NAME, CLOCK_TOPIC, TOPICS, Topic
+from wpg_msgs_py.topics import topic as lookup
 from wpg_ros.recording.mcap_io import McapRosWriter
 from wpg_ros.runtime.node_base import run_node
 
@@ -32,16 +32,20 @@ DEFAULT_TOPICS = tuple(t for t in TOPICS if t is not CLOCK_TOPIC)
 class Recorder(Node):
     """Subscribe to ``topics`` and write every message to ``out`` (MCAP)."""
 
-    def __init__(self, out: str, topics: Iterable[Topic | str] = DEFAULT_TOPICS,
-                 node_name: str = "wpg_recorder", **kwargs):
+    def __init__(
+        self,
+        out: str,
+        topics: Iterable[Topic | str] = DEFAULT_TOPICS,
+        node_name: str = "wpg_recorder",
+        **kwargs,
+    ):
         super().__init__(node_name, **kwargs)
         self.topics = [t if isinstance(t, Topic) else lookup(t) for t in topics]
         self.writer = McapRosWriter(out)
         self.counts = {t.name: 0 for t in self.topics}
         for t in self.topics:
             self.writer.add_topic(t.name, t.type, t.qos)
-            self.create_subscription(t.type, t.name, self._callback(t.name), deep(t.qos),
-                                     raw=True)
+            self.create_subscription(t.type, t.name, self._callback(t.name), deep(t.qos), raw=True)
         self.get_logger().info(f"recording {len(self.topics)} topics to {out}")
 
     def _callback(self, name: str):
@@ -49,6 +53,7 @@ class Recorder(Node):
             stamp = self.get_clock().now().nanoseconds
             self.writer.write_raw(name, data, max(stamp, 0))
             self.counts[name] += 1
+
         return on_message
 
     def close(self) -> None:
@@ -59,12 +64,17 @@ class Recorder(Node):
 
 def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
-    parser = argparse.ArgumentParser(prog="python -m wpg_ros.nodes.recorder",
-                                     description="record wpg topics into MCAP")
+    parser = argparse.ArgumentParser(
+        prog="python -m wpg_ros.nodes.recorder", description="record wpg topics into MCAP"
+    )
     parser.add_argument("--out", required=True, help="MCAP file to write")
-    parser.add_argument("--topics", nargs="*", default=None,
-                        help=f"topics (default: all contract topics but /clock); known: "
-                             f"{' '.join(sorted(BY_NAME))}")
+    parser.add_argument(
+        "--topics",
+        nargs="*",
+        default=None,
+        help=f"topics (default: all contract topics but /clock); known: "
+        f"{' '.join(sorted(BY_NAME))}",
+    )
     opts = parser.parse_args(remove_ros_args(argv)[1:])
     topics = DEFAULT_TOPICS if opts.topics is None else [lookup(t) for t in opts.topics]
     return run_node(lambda: Recorder(opts.out, topics), argv)

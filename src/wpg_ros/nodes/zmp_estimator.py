@@ -25,9 +25,18 @@ from wpg_msgs_py import cdr
 from wpg_msgs_py.convert import joint_positions, point_stamped_cdr
 from wpg_msgs_py.pipeline import PipelineError, base_from_msg, sample_index
 from wpg_msgs_py.qos import deep
-from wpg_msgs_py.topics import (BASE_POSE, BASE_POSE_MEASURED, FSR, JOINT_COMMANDS,
-                                JOINT_STATES, STAGE1_BASE, STAGE1_JOINTS, ZMP_MEASURED,
-                                ZMP_REAL, ZMP_REAL_STAGE1)
+from wpg_msgs_py.topics import (
+    BASE_POSE,
+    BASE_POSE_MEASURED,
+    FSR,
+    JOINT_COMMANDS,
+    JOINT_STATES,
+    STAGE1_BASE,
+    STAGE1_JOINTS,
+    ZMP_MEASURED,
+    ZMP_REAL,
+    ZMP_REAL_STAGE1,
+)
 from wpg_ros.runtime.node_base import WpgNode
 
 
@@ -38,14 +47,18 @@ class ZmpEstimatorNode(WpgNode):
         super().__init__(params_file=params_file, **kwargs)
         T, p_z = self.pattern.sample_time, self.pattern.zmp_height
         self.streams = {1: ZmpStream(self.nao, T, p_z), 2: ZmpStream(self.nao, T, p_z)}
-        self.pubs = {1: self.publisher(ZMP_REAL_STAGE1),
-                     2: self.publisher(ZMP_REAL, deep_history=True)}
+        self.pubs = {
+            1: self.publisher(ZMP_REAL_STAGE1),
+            2: self.publisher(ZMP_REAL, deep_history=True),
+        }
         self.measured = MeasuredZmp(self.nao, p_z)
         self.pub_measured = self.publisher(ZMP_MEASURED)
         self._deep_subscription(FSR, self._measured_cb("fsr"))
-        self._measured_subs = None    # /joint_states, measured base: from the first FSR reading
-        for stage, (jt, bt) in {1: (STAGE1_JOINTS, STAGE1_BASE),
-                                2: (JOINT_COMMANDS, BASE_POSE)}.items():   # CDR bytes
+        self._measured_subs = None  # /joint_states, measured base: from the first FSR reading
+        for stage, (jt, bt) in {
+            1: (STAGE1_JOINTS, STAGE1_BASE),
+            2: (JOINT_COMMANDS, BASE_POSE),
+        }.items():  # CDR bytes
             self._deep_subscription(jt, self._part_cb(stage, "joints"))
             self._deep_subscription(bt, self._part_cb(stage, "base"))
         self.diagnostics.update("OK", "ready")
@@ -71,20 +84,23 @@ class ZmpEstimatorNode(WpgNode):
                 return
             with self.tick_timer:
                 self._emit(stage, self.streams[stage].add(j, **{part: value}))
+
         return cb
 
     def _measured_cb(self, part: str):
         """Callback feeding one part of the measured ZMP (all three as CDR bytes, raw=True)."""
+
         def cb(msg: bytes):
             if part == "fsr" and self._measured_subs is None:
                 # a robot with foot sensors: now follow its joints and base too (a kinematic
                 # HAL has no FSRs, and /joint_states every tick would cost for nothing)
                 self._measured_subs = (
                     self._deep_subscription(JOINT_STATES, self._measured_cb("joints")),
-                    self._deep_subscription(BASE_POSE_MEASURED, self._measured_cb("base")))
+                    self._deep_subscription(BASE_POSE_MEASURED, self._measured_cb("base")),
+                )
             try:
                 if part == "fsr":
-                    value = cdr.joint_state_from(msg)[5]               # the forces, in effort
+                    value = cdr.joint_state_from(msg)[5]  # the forces, in effort
                     if value.shape != (8,) or not np.all(np.isfinite(value)):
                         raise ValueError(f"/wpg/fsr needs 8 finite forces, got {list(value)}")
                 elif part == "joints":
@@ -93,13 +109,15 @@ class ZmpEstimatorNode(WpgNode):
                     value = base_from_msg(msg)
                 stamp = cdr.header_of(msg)[0]
                 out = self.measured.add(stamp, **{part: value})
-            except (ValueError, PipelineError) as exc:   # no foot loaded, bad message
+            except (ValueError, PipelineError) as exc:  # no foot loaded, bad message
                 self.diagnostics.update("WARN", f"measured ZMP: {exc}")
                 return
             if out is not None:
                 zmp, _load = out
-                self.pub_measured.publish(point_stamped_cdr(
-                    [zmp[0], zmp[1], self.pattern.zmp_height], stamp))
+                self.pub_measured.publish(
+                    point_stamped_cdr([zmp[0], zmp[1], self.pattern.zmp_height], stamp)
+                )
+
         return cb
 
     def _emit(self, stage: int, zmps) -> None:
@@ -107,11 +125,11 @@ class ZmpEstimatorNode(WpgNode):
             if not np.all(np.isfinite(z)):
                 self.diagnostics.update("ERROR", f"stage {stage} ZMP of sample {j} is not finite")
                 continue
-            self.pubs[stage].publish(point_stamped_cdr([z[0], z[1], self.pattern.zmp_height],
-                                                       j * self.t_ns))
+            self.pubs[stage].publish(
+                point_stamped_cdr([z[0], z[1], self.pattern.zmp_height], j * self.t_ns)
+            )
             if stage == 1 and j % 100 == 0:
-                self.diagnostics.update("OK", "estimating", sample=j,
-                                        **self.tick_timer.values())
+                self.diagnostics.update("OK", "estimating", sample=j, **self.tick_timer.values())
 
 
 main = ZmpEstimatorNode.main

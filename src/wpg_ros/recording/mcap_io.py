@@ -41,8 +41,11 @@ LIBRARY = "wpg mcap_io (python mcap)"
 ROSBAG2_METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
 
-_COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
-                "lz4": CompressionType.LZ4}
+_COMPRESSION = {
+    "none": CompressionType.NONE,
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+}
 
 
 # --------------------------------------------------------------------------- CDR length
@@ -55,9 +58,21 @@ _COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
 # computed below (XCDR1 little endian: alignment to the primitive size, counted from the end
 # of the 4-byte encapsulation header; strings are uint32 length + bytes + NUL).
 
-_PRIM_SIZE = {"boolean": 1, "octet": 1, "char": 1, "uint8": 1, "int8": 1, "uint16": 2,
-              "int16": 2, "uint32": 4, "int32": 4, "float": 4, "uint64": 8, "int64": 8,
-              "double": 8}
+_PRIM_SIZE = {
+    "boolean": 1,
+    "octet": 1,
+    "char": 1,
+    "uint8": 1,
+    "int8": 1,
+    "uint16": 2,
+    "int16": 2,
+    "uint32": 4,
+    "int32": 4,
+    "float": 4,
+    "uint64": 8,
+    "int64": 8,
+    "double": 8,
+}
 _SEQ_RE = re.compile(r"^sequence<(.+?)(?:, ?\d+)?>$")
 _ARR_RE = re.compile(r"^(.+)\[(\d+)\]$")
 
@@ -84,8 +99,7 @@ def _sizer(cls):
             kind, arg = "s", None
             fixed = False
         elif "/" in elem:
-            sub = schemas.msg_class(elem.replace("/", "/msg/", 1) if elem.count("/") == 1
-                                    else elem)
+            sub = schemas.msg_class(elem.replace("/", "/msg/", 1) if elem.count("/") == 1 else elem)
             kind, arg = "m", _sizer(sub)
             fixed = fixed and getattr(arg, "fixed", False)
         else:
@@ -161,17 +175,20 @@ class McapRosWriter:
     profile), or call :meth:`add_topic` first.
     """
 
-    def __init__(self, path: str | os.PathLike, *, compression: str = "none",
-                 chunk_size: int = 1024 * 1024):
+    def __init__(
+        self, path: str | os.PathLike, *, compression: str = "none", chunk_size: int = 1024 * 1024
+    ):
         if compression not in _COMPRESSION:
-            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}, "
-                             f"got {compression!r}")
+            raise ValueError(
+                f"compression must be one of {sorted(_COMPRESSION)}, got {compression!r}"
+            )
         self.path = Path(path)
         self.tmp_path = self.path.with_name(self.path.name + ".tmp")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.tmp_path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size,
-                              compression=_COMPRESSION[compression])
+        self._writer = Writer(
+            self._file, chunk_size=chunk_size, compression=_COMPRESSION[compression]
+        )
         self._writer.start(profile="ros2", library=LIBRARY)
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, _Channel] = {}
@@ -194,20 +211,25 @@ class McapRosWriter:
         existing = self._channels.get(topic)
         if existing is not None:
             if existing.type_name != tname:
-                raise McapError(f"topic {topic} already registered as {existing.type_name}, "
-                                f"cannot write {tname}")
+                raise McapError(
+                    f"topic {topic} already registered as {existing.type_name}, "
+                    f"cannot write {tname}"
+                )
             return
         sid = self._schemas.get(tname)
         if sid is None:
             sid = self._writer.register_schema(
-                name=tname, encoding="ros2msg",
-                data=schemas.msg_definition(tname).encode("utf-8"))
+                name=tname, encoding="ros2msg", data=schemas.msg_definition(tname).encode("utf-8")
+            )
             self._schemas[tname] = sid
         thash = schemas.type_hash(tname)
-        meta = {"offered_qos_profiles": wqos.offered_qos_profiles_yaml(qos),
-                "topic_type_hash": thash}
-        cid = self._writer.register_channel(topic=topic, message_encoding="cdr",
-                                            schema_id=sid, metadata=meta)
+        meta = {
+            "offered_qos_profiles": wqos.offered_qos_profiles_yaml(qos),
+            "topic_type_hash": thash,
+        }
+        cid = self._writer.register_channel(
+            topic=topic, message_encoding="cdr", schema_id=sid, metadata=meta
+        )
         self._channels[topic] = _Channel(cid, topic, tname, qos, thash)
 
     # ------------------------------------------------------------------ writing
@@ -220,9 +242,15 @@ class McapRosWriter:
             ch = self._channels[topic]
         self._add(ch, serialize(msg), stamp_ns, publish_time_ns)
 
-    def write_raw(self, topic: str, data: bytes, stamp_ns: int,
-                  publish_time_ns: int | None = None, msg_type=None,
-                  qos: QoSProfile | None = None) -> None:
+    def write_raw(
+        self,
+        topic: str,
+        data: bytes,
+        stamp_ns: int,
+        publish_time_ns: int | None = None,
+        msg_type=None,
+        qos: QoSProfile | None = None,
+    ) -> None:
         """Write already-serialised CDR ``data`` (e.g. from a ``raw=True`` subscription).
 
         Unknown (non-contract) topics need ``msg_type`` on their first write.
@@ -244,8 +272,9 @@ class McapRosWriter:
         t = int(stamp_ns)
         if t < 0:
             raise McapError(f"log time must be >= 0 ns, got {t} on {ch.topic}")
-        self._writer.add_message(ch.id, t, data, t if publish_ns is None else int(publish_ns),
-                                 ch.count)
+        self._writer.add_message(
+            ch.id, t, data, t if publish_ns is None else int(publish_ns), ch.count
+        )
         ch.count += 1
         self._count += 1
         if t > self._t_max:
@@ -274,19 +303,29 @@ class McapRosWriter:
             "starting_time": {"nanoseconds_since_epoch": start},
             "message_count": self._count,
             "topics_with_message_count": [
-                {"topic_metadata": {
-                    "name": ch.topic, "type": ch.type_name, "serialization_format": "cdr",
-                    "offered_qos_profiles": [wqos.qos_to_dict(ch.qos)],
-                    "type_description_hash": ch.type_hash},
-                 "message_count": ch.count}
-                for ch in self._channels.values()],
+                {
+                    "topic_metadata": {
+                        "name": ch.topic,
+                        "type": ch.type_name,
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": [wqos.qos_to_dict(ch.qos)],
+                        "type_description_hash": ch.type_hash,
+                    },
+                    "message_count": ch.count,
+                }
+                for ch in self._channels.values()
+            ],
             "compression_format": "",
             "compression_mode": "",
             "relative_file_paths": [self.path.name],
-            "files": [{"path": self.path.name,
-                       "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration},
-                       "message_count": self._count}],
+            "files": [
+                {
+                    "path": self.path.name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": self._count,
+                }
+            ],
             "custom_data": {},
             "ros_distro": ROS_DISTRO,
         }
@@ -296,8 +335,9 @@ class McapRosWriter:
         if self._closed:
             return self.path
         try:
-            meta = yaml.safe_dump(self.rosbag2_metadata(), sort_keys=False,
-                                  default_flow_style=False).strip()
+            meta = yaml.safe_dump(
+                self.rosbag2_metadata(), sort_keys=False, default_flow_style=False
+            ).strip()
             self._writer.add_metadata("rosbag2", {"serialized_metadata": meta})
             self._writer.finish()
             self._file.flush()
@@ -331,8 +371,10 @@ class McapRosWriter:
             self.abort()
 
 
-def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None,
-                  ) -> Iterator[tuple[str, int, object]]:
+def read_messages(
+    path: str | os.PathLike,
+    topics: Iterable[str] | None = None,
+) -> Iterator[tuple[str, int, object]]:
     """Yield ``(topic, log_time_ns, message)`` in log-time order, messages as rclpy objects.
 
     The type of each channel comes from its schema name (``pkg/msg/Type``).
@@ -347,8 +389,9 @@ def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None,
                 if schema is None:
                     raise McapError(f"{path}: channel {channel.topic} has no schema")
                 if channel.message_encoding != "cdr":
-                    raise McapError(f"{path}: channel {channel.topic} is "
-                                    f"{channel.message_encoding!r}, not cdr")
+                    raise McapError(
+                        f"{path}: channel {channel.topic} is {channel.message_encoding!r}, not cdr"
+                    )
                 cls = classes[channel.id] = schemas.msg_class(schema.name)
             yield channel.topic, message.log_time, deserialize_message(message.data, cls)
 
@@ -363,7 +406,11 @@ def channel_info(path: str | os.PathLike) -> dict[str, dict]:
     out = {}
     for cid, ch in summary.channels.items():
         schema = summary.schemas.get(ch.schema_id)
-        out[ch.topic] = {"type": schema.name if schema else "", "encoding": ch.message_encoding,
-                         "schema_encoding": schema.encoding if schema else "",
-                         "metadata": dict(ch.metadata), "count": counts.get(cid, 0)}
+        out[ch.topic] = {
+            "type": schema.name if schema else "",
+            "encoding": ch.message_encoding,
+            "schema_encoding": schema.encoding if schema else "",
+            "metadata": dict(ch.metadata),
+            "count": counts.get(cid, 0),
+        }
     return out

@@ -25,8 +25,12 @@ TRAJECTORY_STYLE = {
 
 
 def _trajectories(result) -> dict[str, np.ndarray]:
-    out = {"ZMP_ref": result.zmp_ref, "ZMP_pc": result.zmp_pc,
-           "CoM_1": result.stages[0].com[:, :2], "ZMP_real1": result.stages[0].zmp_real}
+    out = {
+        "ZMP_ref": result.zmp_ref,
+        "ZMP_pc": result.zmp_pc,
+        "CoM_1": result.stages[0].com[:, :2],
+        "ZMP_real1": result.stages[0].zmp_real,
+    }
     if len(result.stages) > 1:
         out["CoM_2"] = result.stages[1].com[:, :2]
         out["ZMP_real2"] = result.stages[1].zmp_real
@@ -53,8 +57,9 @@ def plot_zmp_error(result, path: Path, title: str = "") -> None:
     fig, ax = plt.subplots(figsize=(10, 3.2))
     for i, stage in enumerate(result.stages):
         err = np.linalg.norm(stage.zmp_real - result.zmp_pc, axis=1)
-        ax.plot(result.times, 1e3 * err, label=f"stage {i + 1}",
-                **TRAJECTORY_STYLE[f"ZMP_real{i + 1}"])
+        ax.plot(
+            result.times, 1e3 * err, label=f"stage {i + 1}", **TRAJECTORY_STYLE[f"ZMP_real{i + 1}"]
+        )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("|ZMP_real − ZMP_pc| (mm)")
     ax.set_title(f"{title} — multibody ZMP error".strip(" —"))
@@ -81,18 +86,26 @@ def plot_top_view(result, nao: NaoModel, path: Path, title: str = "", obstacles=
         label = "obstacle" if n == 0 else None
         if "circle" in item:
             c = item["circle"]
-            ax.add_patch(plt.Circle(c["center"], c["radius"], color="0.4", alpha=0.4,
-                                    label=label))
+            ax.add_patch(plt.Circle(c["center"], c["radius"], color="0.4", alpha=0.4, label=label))
         else:
-            ax.add_patch(plt.Polygon(np.asarray(item["polygon"]), color="0.4", alpha=0.4,
-                                     label=label))
+            ax.add_patch(
+                plt.Polygon(np.asarray(item["polygon"]), color="0.4", alpha=0.4, label=label)
+            )
     plan = result.timeline.plan
     for fs in [*plan.initial.values(), *plan.steps]:
         outline = _sole_outline(nao, fs.side, fs.x, fs.y, fs.theta)
-        ax.fill(outline[:, 0], outline[:, 1], alpha=0.18,
-                color="tab:red" if fs.side == "right" else "tab:blue")
-        ax.plot(outline[:, 0], outline[:, 1], lw=0.6,
-                color="tab:red" if fs.side == "right" else "tab:blue")
+        ax.fill(
+            outline[:, 0],
+            outline[:, 1],
+            alpha=0.18,
+            color="tab:red" if fs.side == "right" else "tab:blue",
+        )
+        ax.plot(
+            outline[:, 0],
+            outline[:, 1],
+            lw=0.6,
+            color="tab:red" if fs.side == "right" else "tab:blue",
+        )
     traj = _trajectories(result)
     for name in ("ZMP_ref", "CoM_1", "CoM_2", "ZMP_real2"):
         if name in traj:
@@ -104,8 +117,12 @@ def plot_top_view(result, nao: NaoModel, path: Path, title: str = "", obstacles=
         pin.framesForwardKinematics(model, data, result.final.q[k])
         head = data.oMf[nao.frame_id["head"]]
         gaze = head.rotation[:, 0]
-        ax.annotate("", xy=head.translation[:2] + 0.25 * gaze[:2], xytext=head.translation[:2],
-                    arrowprops=dict(arrowstyle="->", color="purple", lw=0.8, alpha=0.6))
+        ax.annotate(
+            "",
+            xy=head.translation[:2] + 0.25 * gaze[:2],
+            xytext=head.translation[:2],
+            arrowprops=dict(arrowstyle="->", color="purple", lw=0.8, alpha=0.6),
+        )
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -126,8 +143,9 @@ def _skeleton(nao: NaoModel, data) -> list[np.ndarray]:
         lines.append(np.array([data.oMi[parent].translation, data.oMi[j].translation]))
     for frame, joint in (("r_sole", "RAnkleRoll"), ("l_sole", "LAnkleRoll"), ("head", "HeadPitch")):
         jid = model.getJointId(joint)
-        lines.append(np.array([data.oMi[jid].translation,
-                               data.oMf[nao.frame_id[frame]].translation]))
+        lines.append(
+            np.array([data.oMi[jid].translation, data.oMf[nao.frame_id[frame]].translation])
+        )
     for side, frame in (("right", "r_sole"), ("left", "l_sole")):
         pose = data.oMf[nao.frame_id[frame]]
         corners = np.column_stack([nao.sole.corners(side), np.zeros(4)])
@@ -168,8 +186,7 @@ def plot_stick_strip(result, nao: NaoModel, path: Path, title: str = "", frames:
     plt.close(fig)
 
 
-def write_all(result, nao: NaoModel, out_dir: Path, title: str = "", obstacles=()
-              ) -> list[Path]:
+def write_all(result, nao: NaoModel, out_dir: Path, title: str = "", obstacles=()) -> list[Path]:
     """Every figure of a walk into ``out_dir``; returns the paths written."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: out_dir / f"{name}.png" for name in ("x", "y", "zmp_error", "top", "strip")}

@@ -27,8 +27,9 @@ class ProgressBar:
         if self.tty:
             filled = int(round(frac * self.width))
             bar = "#" * filled + "-" * (self.width - filled)
-            self.stream.write(f"\r{label:>8} [{bar}] {100 * frac:5.1f}% {done}/{total} "
-                              f"{elapsed:5.1f}s")
+            self.stream.write(
+                f"\r{label:>8} [{bar}] {100 * frac:5.1f}% {done}/{total} {elapsed:5.1f}s"
+            )
             if done >= total:
                 self.stream.write("\n")
                 self._label = None
@@ -36,6 +37,5 @@ class ProgressBar:
             quarter = int(frac * 4)
             if quarter > self._last_quarter:
                 self._last_quarter = quarter
-                self.stream.write(f"{label}: {100 * frac:.0f}% ({done}/{total}, "
-                                  f"{elapsed:.1f}s)\n")
+                self.stream.write(f"{label}: {100 * frac:.0f}% ({done}/{total}, {elapsed:.1f}s)\n")
         self.stream.flush()

@@ -47,8 +47,7 @@ class RecordedRun:
         return self.series.get(name, {})
 
 
-def read_run(path: str | os.PathLike, topics=None, sample_ns: int | None = None
-             ) -> RecordedRun:
+def read_run(path: str | os.PathLike, topics=None, sample_ns: int | None = None) -> RecordedRun:
     """Read ``path`` (every topic, or only ``topics``). ``sample_ns``: the sample period T in
     ns (default: ``params/pattern.yaml``'s ``sample_time``, as the node suite's).
 
@@ -98,8 +97,16 @@ def read_run(path: str | os.PathLike, topics=None, sample_ns: int | None = None
             else:
                 continue
         except ValueError as exc:  # PipelineError is a ValueError
-            raise RecordingError(f"{topic} at {time_to_ns(msg.header.stamp) * 1e-9:.3f} s: "
-                                 f"{exc}") from None
+            raise RecordingError(
+                f"{topic} at {time_to_ns(msg.header.stamp) * 1e-9:.3f} s: {exc}"
+            ) from None
         series.setdefault(topic, {})[sample_index(msg.header.stamp, t_ns)] = value
-    return RecordedRun(path=Path(path), sample_ns=t_ns, series=series, plan=plan,
-                       plan_start=start, landmark=landmark, obstacles=obstacles)
+    return RecordedRun(
+        path=Path(path),
+        sample_ns=t_ns,
+        series=series,
+        plan=plan,
+        plan_start=start,
+        landmark=landmark,
+        obstacles=obstacles,
+    )

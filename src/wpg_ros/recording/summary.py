@@ -16,6 +16,7 @@ from wpg_ros.recording.run_reader import RecordedRun, RecordingError, read_run
 
 # --------------------------------------------------------------------------- summary.json
 
+
 def _measured_figures(run: RecordedRun, result, start: int) -> dict:
     """What the robot (or MuJoCo) measured: FSR ZMP vs ZMP_ref, and whether the base fell."""
     from wpg_core.metrics import error_stats
@@ -63,22 +64,42 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
         d = run.topic(topic)
         missing = [k for k in ks if k not in d]
         if missing:
-            raise RecordingError(f"{path}: {topic} misses {len(missing)} samples of the walk "
-                                 f"(first {missing[0]})")
+            raise RecordingError(
+                f"{path}: {topic} misses {len(missing)} samples of the walk (first {missing[0]})"
+            )
         a = np.array([d[k] for k in ks])
         return a[:, :dim] if dim else a
 
     q = np.hstack([arr("/wpg/base_pose"), arr("/joint_commands")])
     ones = np.ones(n, dtype=bool)
-    s1 = StageResult(com=arr("/wpg/com/reference"), q=q, zmp_real=arr("/wpg/zmp/real_stage1", 2),
-                     iterations=np.zeros(n, int), converged=ones, compute_time=0.0)
-    s2 = StageResult(com=arr("/wpg/com/corrected"), q=q, zmp_real=arr("/wpg/zmp/real", 2),
-                     iterations=np.zeros(n, int), converged=ones, compute_time=0.0)
+    s1 = StageResult(
+        com=arr("/wpg/com/reference"),
+        q=q,
+        zmp_real=arr("/wpg/zmp/real_stage1", 2),
+        iterations=np.zeros(n, int),
+        converged=ones,
+        compute_time=0.0,
+    )
+    s2 = StageResult(
+        com=arr("/wpg/com/corrected"),
+        q=q,
+        zmp_real=arr("/wpg/zmp/real", 2),
+        iterations=np.zeros(n, int),
+        converged=ones,
+        compute_time=0.0,
+    )
     feet = feet_trajectories(tl, p.swing.elevation_ratio * p.com_height, p.swing.profile)
-    result = WalkResult(timeline=tl, landmark=run.landmark if run.landmark is not None else
-                        np.asarray(p.landmark), times=tl.times(), zmp_ref=zmp_reference(tl),
-                        zmp_pc=arr("/wpg/zmp/preview", 2), feet=feet,
-                        support=support_sides(tl), phase=phase_kinds(tl), stages=[s1, s2])
+    result = WalkResult(
+        timeline=tl,
+        landmark=run.landmark if run.landmark is not None else np.asarray(p.landmark),
+        times=tl.times(),
+        zmp_ref=zmp_reference(tl),
+        zmp_pc=arr("/wpg/zmp/preview", 2),
+        feet=feet,
+        support=support_sides(tl),
+        phase=phase_kinds(tl),
+        stages=[s1, s2],
+    )
     summary = summarize(result, nao)
     summary.update(_measured_figures(run, result, start))
     if plots_dir is not None:
@@ -88,8 +109,11 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
     for key in ("ik_converged_fraction", "ik_iterations_mean", "compute_time_per_sample_ms"):
         summary.pop(key, None)
     all_cmd = np.array(list(run.topic("/joint_commands").values()))
-    summary["joint_limit_violations"] = int(joint_limit_violations(
-        nao, np.hstack([np.zeros((len(all_cmd), 7)), all_cmd]))) if len(all_cmd) else 0
+    summary["joint_limit_violations"] = (
+        int(joint_limit_violations(nao, np.hstack([np.zeros((len(all_cmd), 7)), all_cmd])))
+        if len(all_cmd)
+        else 0
+    )
     summary["plan_start_sample"] = int(start)
     summary["joint_commands"] = len(all_cmd)
     return summary
@@ -102,26 +126,32 @@ def summary_from_mcap(path, plots_dir: Path | None = None) -> dict:
 
 # --------------------------------------------------------------------------- printed text
 
+
 def _mm(e: dict) -> str:
     return f"rms {1e3 * e['rms']:.2f} mm, max {1e3 * e['max']:.2f} mm"
 
 
 def _walk_figures(s: dict) -> str:
-    return (f"  support margin min {1e3 * s['support_margin_min']:.1f} mm, gaze error max "
-            f"{s['gaze_error_max_deg']:.2f} deg, foot placement max "
-            f"{1e3 * s['foot_placement_error_max']:.2f} mm, joint-limit violations "
-            f"{s['joint_limit_violations']}")
+    return (
+        f"  support margin min {1e3 * s['support_margin_min']:.1f} mm, gaze error max "
+        f"{s['gaze_error_max_deg']:.2f} deg, foot placement max "
+        f"{1e3 * s['foot_placement_error_max']:.2f} mm, joint-limit violations "
+        f"{s['joint_limit_violations']}"
+    )
 
 
 def generate_text(title: str, s: dict, out: Path) -> str:
     """What ``wpg generate`` prints: the walk's figures of ``summary.json`` ``s``."""
     e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
-    lines = [f"{title}: {s['samples']} samples at {s['sample_time']} s, "
-             f"computed in {s['compute_time_s']:.2f} s",
-             f"  ZMP error stage 1: {_mm(e1)}"]
+    lines = [
+        f"{title}: {s['samples']} samples at {s['sample_time']} s, "
+        f"computed in {s['compute_time_s']:.2f} s",
+        f"  ZMP error stage 1: {_mm(e1)}",
+    ]
     if e2 is not None:
-        lines.append(f"  ZMP error stage 2: {_mm(e2)}  "
-                     f"({e1['max'] / max(e2['max'], 1e-12):.1f}x lower max)")
+        lines.append(
+            f"  ZMP error stage 2: {_mm(e2)}  ({e1['max'] / max(e2['max'], 1e-12):.1f}x lower max)"
+        )
     lines += [_walk_figures(s), f"  wrote {out}/run.mcap, summary.json, plots/"]
     return "\n".join(lines)
 
@@ -131,29 +161,36 @@ def simulate_text(title: str, s: dict, out: Path) -> str:
     f = s["final_pose_error"]
     e = s["zmp_error_vs_reference"]
     fell = f"FELL at {s['fell_time']:.2f} s" if s["fell"] else "did not fall"
-    lines = [f"{title}: {fell}; "
-             f"final pose error {100 * f['mid_stance_position']:.1f} cm, "
-             f"{f['mid_stance_yaw_deg']:.1f} deg (mid-stance frame)"]
+    lines = [
+        f"{title}: {fell}; "
+        f"final pose error {100 * f['mid_stance_position']:.1f} cm, "
+        f"{f['mid_stance_yaw_deg']:.1f} deg (mid-stance frame)"
+    ]
     if e is not None:
-        lines.append(f"  measured ZMP (FSR) vs reference: rms {1e3 * e['rms']:.1f} mm, "
-                     f"max {1e3 * e['max']:.1f} mm; support margin min "
-                     f"{1e3 * (s['support_margin_min'] or float('nan')):.1f} mm; single support "
-                     f"inside {s['single_support_inside_pct']:.0f} %")
-    lines.append(f"  wrote {out}/sim.json, plots/zmp_x.png, zmp_y.png, walk.png "
-                 f"({s['pictures']})")
+        lines.append(
+            f"  measured ZMP (FSR) vs reference: rms {1e3 * e['rms']:.1f} mm, "
+            f"max {1e3 * e['max']:.1f} mm; support margin min "
+            f"{1e3 * (s['support_margin_min'] or float('nan')):.1f} mm; single support "
+            f"inside {s['single_support_inside_pct']:.0f} %"
+        )
+    lines.append(f"  wrote {out}/sim.json, plots/zmp_x.png, zmp_y.png, walk.png ({s['pictures']})")
     return "\n".join(lines)
 
 
 def demo_text(s: dict, out: Path) -> str:
     """What ``wpg demo`` prints: the figures of ``summary.json`` ``s``."""
     e1, e2 = s["zmp_error_stage1"], s["zmp_error_stage2"]
-    lines = [f"wpg demo: walked {s['samples']} samples at {s['sample_time']} s in "
-             f"{s['compute_time_s']:.1f} s wall",
-             f"  ZMP error stage 1: {_mm(e1)}; stage 2: {_mm(e2)}",
-             _walk_figures(s)]
+    lines = [
+        f"wpg demo: walked {s['samples']} samples at {s['sample_time']} s in "
+        f"{s['compute_time_s']:.1f} s wall",
+        f"  ZMP error stage 1: {_mm(e1)}; stage 2: {_mm(e2)}",
+        _walk_figures(s),
+    ]
     if "zmp_measured_error" in s:
         m = s["zmp_measured_error"]
-        lines.append(f"  measured (FSR) ZMP vs ZMP_ref: rms {1e3 * m['rms']:.1f} mm, "
-                     f"max {1e3 * m['max']:.1f} mm; fell: {s.get('fell')}")
+        lines.append(
+            f"  measured (FSR) ZMP vs ZMP_ref: rms {1e3 * m['rms']:.1f} mm, "
+            f"max {1e3 * m['max']:.1f} mm; fell: {s.get('fell')}"
+        )
     lines.append(f"  wrote {out}/run.mcap, {out}/summary.json, {out}/plots/")
     return "\n".join(lines)

@@ -34,6 +34,7 @@ def write_walk_mcap(result, nao: NaoModel, path: Path) -> None:
             bag.write(T.ZMP_REAL_STAGE1.name, point_stamped((*first.zmp_real[k], p_z), stamp), t)
             bag.write(T.COM_REFERENCE.name, point_stamped(first.com[k], stamp), t)
             bag.write(T.COM_CORRECTED.name, point_stamped(final.com[k], stamp), t)
-            bag.write(T.BASE_POSE.name,
-                      pose_stamped_from_se3(pin.XYZQUATToSE3(final.q[k, :7]), stamp), t)
+            bag.write(
+                T.BASE_POSE.name, pose_stamped_from_se3(pin.XYZQUATToSE3(final.q[k, :7]), stamp), t
+            )
             bag.write(T.JOINT_COMMANDS.name, joint_state(final.q[k, 7:], stamp), t)

@@ -13,8 +13,12 @@ from rclpy.node import Node
 
 from wpg_msgs_py.topics import DIAGNOSTICS
 
-LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN,
-          "ERROR": DiagnosticStatus.ERROR, "STALE": DiagnosticStatus.STALE}
+LEVELS = {
+    "OK": DiagnosticStatus.OK,
+    "WARN": DiagnosticStatus.WARN,
+    "ERROR": DiagnosticStatus.ERROR,
+    "STALE": DiagnosticStatus.STALE,
+}
 LEVEL_NAMES = {v: k for k, v in LEVELS.items()}
 
 
@@ -28,8 +32,15 @@ class Diagnostics:
     real-time process); the periodic publish then carries the latest message.
     """
 
-    def __init__(self, node: Node, name: str | None = None, hardware_id: str = "",
-                 period: float = 1.0, min_interval: float = 0.5, clock=time.monotonic):
+    def __init__(
+        self,
+        node: Node,
+        name: str | None = None,
+        hardware_id: str = "",
+        period: float = 1.0,
+        min_interval: float = 0.5,
+        clock=time.monotonic,
+    ):
         self.node = node
         self.min_interval = min_interval
         self._clock = clock
@@ -40,15 +51,18 @@ class Diagnostics:
         self.message = "starting"
         self.values: dict[str, str] = {}
         self._pub = node.create_publisher(DIAGNOSTICS.type, DIAGNOSTICS.name, DIAGNOSTICS.qos)
-        self._timer = node.create_timer(period, self.publish,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer = node.create_timer(
+            period, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
 
     def update(self, level: str | bytes, message: str, **values: Any) -> None:
         """Set the status; publish now if the level or the message changed (see the class)."""
         lvl = LEVELS[level] if isinstance(level, str) else level
         now = self._clock()
-        changed = lvl != self.level or (message != self.message and (
-            lvl == DiagnosticStatus.ERROR or now - self._last_change >= self.min_interval))
+        changed = lvl != self.level or (
+            message != self.message
+            and (lvl == DiagnosticStatus.ERROR or now - self._last_change >= self.min_interval)
+        )
         self.level, self.message = lvl, message
         self.values.update({k: str(v) for k, v in values.items()})
         if changed:
@@ -66,10 +80,15 @@ class Diagnostics:
     def publish(self) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.status = [DiagnosticStatus(
-            level=self.level, name=self.name, message=self.message,
-            hardware_id=self.hardware_id,
-            values=[KeyValue(key=k, value=v) for k, v in self.values.items()])]
+        msg.status = [
+            DiagnosticStatus(
+                level=self.level,
+                name=self.name,
+                message=self.message,
+                hardware_id=self.hardware_id,
+                values=[KeyValue(key=k, value=v) for k, v in self.values.items()],
+            )
+        ]
         self._pub.publish(msg)
 
 
@@ -94,6 +113,8 @@ class TickTimer:
         if not self.samples:
             return {}
         a = np.asarray(self.samples)
-        return {"tick_ms_p50": f"{np.percentile(a, 50):.3f}",
-                "tick_ms_p99": f"{np.percentile(a, 99):.3f}",
-                "tick_ms_max": f"{a.max():.3f}"}
+        return {
+            "tick_ms_p50": f"{np.percentile(a, 50):.3f}",
+            "tick_ms_p99": f"{np.percentile(a, 99):.3f}",
+            "tick_ms_max": f"{a.max():.3f}",
+        }

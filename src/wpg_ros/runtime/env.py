@@ -31,7 +31,6 @@ import contextlib
 import os
 import socket
 from collections.abc import Iterator, Mapping
-from pathlib import Path
 
 from wpg_core.paths import PARAMS_DIR
 
@@ -51,7 +50,8 @@ ISOLATION_VARIABLES = (
 
 
 def _discovery_port(domain_id: int, participant: int = 0) -> int:
-    """RTPS metatraffic unicast port of a participant (PB 7400 + DG 250 * domain + d1 10 + PG 2 * p)."""
+    """RTPS metatraffic unicast port of a participant:
+    PB 7400 + DG 250 * domain + d1 10 + PG 2 * p."""
     return 7400 + 250 * domain_id + 10 + 2 * participant
 
 
@@ -82,8 +82,13 @@ def pick_domain_id(seed: int | None = None) -> int:
     return DOMAIN_MIN + start
 
 
-def ros_env(domain_id: int | None = None, *, base: Mapping[str, str] | None = None,
-            force: bool = False, log_dir: str | os.PathLike | None = None) -> dict[str, str]:
+def ros_env(
+    domain_id: int | None = None,
+    *,
+    base: Mapping[str, str] | None = None,
+    force: bool = False,
+    log_dir: str | os.PathLike | None = None,
+) -> dict[str, str]:
     """The environment (a new dict) for wpg ROS processes.
 
     ``base`` defaults to ``os.environ``. Variables the user already set win unless ``force``;
@@ -117,8 +122,9 @@ def ros_env(domain_id: int | None = None, *, base: Mapping[str, str] | None = No
 
 
 @contextlib.contextmanager
-def ros_environment(domain_id: int | None = None, *, force: bool = False,
-                    log_dir: str | os.PathLike | None = None) -> Iterator[dict[str, str]]:
+def ros_environment(
+    domain_id: int | None = None, *, force: bool = False, log_dir: str | os.PathLike | None = None
+) -> Iterator[dict[str, str]]:
     """Apply :func:`ros_env` to ``os.environ`` for the duration of the block, then restore it.
 
     Yields the applied environment (pass it to child processes). rcl and Fast DDS read these

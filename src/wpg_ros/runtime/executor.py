@@ -27,9 +27,8 @@ from __future__ import annotations
 
 import inspect
 import time
-from typing import Optional
 
-from rclpy.executors import ExternalShutdownException, Executor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
@@ -60,9 +59,14 @@ class _Entities:
             n_events += c.num_events
         self.wait_guards = self.guards + list(guards)
         self.wait_set = _rclpy.WaitSet(
-            len(self.subs) + n_subs, len(self.wait_guards) + n_guards,
-            len(self.timers) + n_timers, len(self.clients) + n_clients,
-            len(self.services) + n_services, n_events, context.handle)
+            len(self.subs) + n_subs,
+            len(self.wait_guards) + n_guards,
+            len(self.timers) + n_timers,
+            len(self.clients) + n_clients,
+            len(self.services) + n_services,
+            n_events,
+            context.handle,
+        )
         self._sub_handles = [s.handle for s in self.subs]
         self._guard_handles = [g.handle for g in self.wait_guards]
         self._timer_handles = [t.handle for t in self.timers]
@@ -93,7 +97,7 @@ class LeanExecutor(Executor):
 
     def __init__(self, *, context=None) -> None:
         super().__init__(context=context)
-        self._entities: Optional[_Entities] = None
+        self._entities: _Entities | None = None
 
     def wake(self) -> None:
         self._entities = None  # a node's entities changed: rebuild before the next wait
@@ -107,18 +111,19 @@ class LeanExecutor(Executor):
         self._entities = None
         super().remove_node(node)
 
-    def spin_once(self, timeout_sec: Optional[float] = None) -> None:
+    def spin_once(self, timeout_sec: float | None = None) -> None:
         self._spin_once(timeout_sec)
 
-    def spin_once_until_future_complete(self, future, timeout_sec: Optional[float] = None) -> None:
+    def spin_once_until_future_complete(self, future, timeout_sec: float | None = None) -> None:
         future.add_done_callback(lambda _: self.wake())
         self._spin_once(timeout_sec)
 
-    def spin_until_future_complete(self, future, timeout_sec: Optional[float] = None) -> None:
+    def spin_until_future_complete(self, future, timeout_sec: float | None = None) -> None:
         # rclpy's version counts time with a timer entity; ours is a plain deadline.
         future.add_done_callback(lambda _: self.wake())
-        deadline = None if timeout_sec is None or timeout_sec < 0 else (
-            time.monotonic() + timeout_sec)
+        deadline = (
+            None if timeout_sec is None or timeout_sec < 0 else (time.monotonic() + timeout_sec)
+        )
         while self._context.ok() and not self._is_shutdown and not future.done():
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
@@ -143,7 +148,7 @@ class LeanExecutor(Executor):
         if inspect.iscoroutine(result):  # an async callback: run it as rclpy would, as a Task
             self.create_task(result)
 
-    def _spin_once(self, timeout_sec: Optional[float]) -> None:
+    def _spin_once(self, timeout_sec: float | None) -> None:
         if self._is_shutdown or not self._context.ok():
             return
         if self._tasks and self._run_tasks():
@@ -163,7 +168,7 @@ class LeanExecutor(Executor):
         try:
             self._dispatch(ents, ws)
         except Exception:
-            if not self._context.ok():   # SIGINT/shutdown arrived mid-dispatch (takes and
+            if not self._context.ok():  # SIGINT/shutdown arrived mid-dispatch (takes and
                 raise ExternalShutdownException() from None  # publishes then fail): a stop
             raise
 
@@ -218,7 +223,7 @@ class LeanExecutor(Executor):
             self.create_task(w.execute, data)  # runs at the start of the next spin_once
 
 
-def spin(node, executor: Optional[LeanExecutor] = None) -> None:
+def spin(node, executor: LeanExecutor | None = None) -> None:
     """``rclpy.spin(node)`` with a :class:`LeanExecutor`."""
     executor = executor or LeanExecutor(context=node.context)
     executor.add_node(node)

@@ -38,8 +38,8 @@ NODES: dict[str, tuple[str, str, tuple[str, ...]]] = {
 }
 SUITE = tuple(NODES)
 
-SETTLE_SAMPLES = 30          # after the plan's end: the CoM must be still for this many samples
-STILL_SPEED = 1e-4           # m/s
+SETTLE_SAMPLES = 30  # after the plan's end: the CoM must be still for this many samples
+STILL_SPEED = 1e-4  # m/s
 RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
 
 
@@ -59,9 +59,15 @@ def realtime_overrides(params_file=None) -> dict[str, dict]:
     return out
 
 
-def start_suite(procs, *, params_file=None, hal_params: Mapping | None = None,
-                node_params: Mapping[str, Mapping] | None = None, skip=(),
-                realtime: bool = False) -> list[str]:
+def start_suite(
+    procs,
+    *,
+    params_file=None,
+    hal_params: Mapping | None = None,
+    node_params: Mapping[str, Mapping] | None = None,
+    skip=(),
+    realtime: bool = False,
+) -> list[str]:
     """Start every node of the suite in ``procs`` (a ProcessGroup), each its own process;
     ``params_file``: a nodes YAML passed as ``--params-file`` (overrides params/nodes.yaml);
     ``hal_params``/``node_params``: ``-p`` overrides; ``realtime``: each node also gets
@@ -83,6 +89,7 @@ def start_suite(procs, *, params_file=None, hal_params: Mapping | None = None,
 
 # --------------------------------------------------------------------------- one walk
 
+
 class Monitor:
     """The launcher's own node: publishes the inputs, follows the walk, collects errors."""
 
@@ -91,8 +98,7 @@ class Monitor:
 
         from wpg_msgs_py.topics import COM_CORRECTED, DIAGNOSTICS, FOOTSTEPS, JOINT_COMMANDS
 
-        self.node = rclpy.create_node("wpg_demo", context=context,
-                                      start_parameter_services=False)
+        self.node = rclpy.create_node("wpg_demo", context=context, start_parameter_services=False)
         from wpg_ros.runtime.executor import LeanExecutor
 
         self.executor = LeanExecutor(context=context)
@@ -109,25 +115,31 @@ class Monitor:
         n = self.node
         n.create_subscription(DIAGNOSTICS.type, DIAGNOSTICS.name, self._on_diag, DIAGNOSTICS.qos)
         n.create_subscription(FOOTSTEPS.type, FOOTSTEPS.name, self._on_plan, FOOTSTEPS.qos)
-        n.create_subscription(JOINT_COMMANDS.type, JOINT_COMMANDS.name, self._on_cmd,
-                              JOINT_COMMANDS.qos)
-        n.create_subscription(COM_CORRECTED.type, COM_CORRECTED.name, self._on_com,
-                              COM_CORRECTED.qos)
+        n.create_subscription(
+            JOINT_COMMANDS.type, JOINT_COMMANDS.name, self._on_cmd, JOINT_COMMANDS.qos
+        )
+        n.create_subscription(
+            COM_CORRECTED.type, COM_CORRECTED.name, self._on_com, COM_CORRECTED.qos
+        )
 
     def publish(self, topic, msg) -> None:
         pub = self._pubs.get(topic.name)
         if pub is None:
-            pub = self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name,
-                                                                     topic.qos)
+            pub = self._pubs[topic.name] = self.node.create_publisher(
+                topic.type, topic.name, topic.qos
+            )
         pub.publish(msg)
 
     def wait_subscribers(self, topic, n: int, procs, timeout: float) -> None:
         if topic.name not in self._pubs:
-            self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name,
-                                                               topic.qos)
+            self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name, topic.qos)
         pub = self._pubs[topic.name]
-        procs.wait_for(lambda: pub.get_subscription_count() >= n, timeout,
-                       f"{n} subscriber(s) on {topic.name}", spin=self.spin)
+        procs.wait_for(
+            lambda: pub.get_subscription_count() >= n,
+            timeout,
+            f"{n} subscriber(s) on {topic.name}",
+            spin=self.spin,
+        )
 
     def spin(self, t: float = 0.02) -> None:
         self.executor.spin_once(timeout_sec=t)
@@ -156,9 +168,10 @@ class Monitor:
     def _on_com(self, msg) -> None:
         from wpg_msgs_py.pipeline import sample_index
 
-        self.com.append((sample_index(msg.header.stamp, self.t_ns),
-                         np.array([msg.point.x, msg.point.y])))
-        del self.com[:-SETTLE_SAMPLES - 1]
+        self.com.append(
+            (sample_index(msg.header.stamp, self.t_ns), np.array([msg.point.x, msg.point.y]))
+        )
+        del self.com[: -SETTLE_SAMPLES - 1]
 
     def plan_window(self):
         """(start, end) samples of the plan being executed, or None."""
@@ -184,11 +197,26 @@ class Monitor:
         self.node.destroy_node()
 
 
-def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=None,
-              obstacles=None, cmd_vel=None, cmd_vel_time: float = 5.0, plots: bool = False,
-              realtime: bool = False, timeout: float = 300.0, quiet: bool = False,
-              node_params=None, hal_params=None, fail_on_error: bool = True,
-              expect_walk: bool = True, on_walking=None, on_walking_sample: int = 50) -> dict:
+def run_suite(
+    out: str | Path,
+    *,
+    goal=None,
+    footsteps=None,
+    landmark=None,
+    obstacles=None,
+    cmd_vel=None,
+    cmd_vel_time: float = 5.0,
+    plots: bool = False,
+    realtime: bool = False,
+    timeout: float = 300.0,
+    quiet: bool = False,
+    node_params=None,
+    hal_params=None,
+    fail_on_error: bool = True,
+    expect_walk: bool = True,
+    on_walking=None,
+    on_walking_sample: int = 50,
+) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
 
     1. starts nao_hal (lock-step simulated time, or ``realtime``), the six pipeline nodes and
@@ -245,30 +273,44 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=None,
     mcap_path = out / "run.mcap"
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     topics = [t.name for t in TOPICS if t is not CLOCK_TOPIC] + list(RECORD_EXTRA)
-    hal = {"mode": "realtime" if realtime else "lockstep",
-           # lock-step: the pipeline's start-up burst (N_L + 2 samples) must not trip the watchdog
-           "watchdog_periods": 3 if realtime else 100, **(hal_params or {})}
+    hal = {
+        "mode": "realtime" if realtime else "lockstep",
+        # lock-step: the pipeline's start-up burst (N_L + 2 samples) must not trip the watchdog
+        "watchdog_periods": 3 if realtime else 100,
+        **(hal_params or {}),
+    }
     t_wall = time.monotonic()
-    with ros_environment() as env, ProcessGroup(env, log_dir=out / "logs",
-                                                sigint_timeout=5.0) as procs:
+    with (
+        ros_environment() as env,
+        ProcessGroup(env, log_dir=out / "logs", sigint_timeout=5.0) as procs,
+    ):
         names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
-        recorder = procs.start_node("wpg_ros.nodes.recorder", name="wpg_recorder",
-                                    args=["--out", str(mcap_path), "--topics", *topics],
-                                    params={"use_sim_time": True})
+        recorder = procs.start_node(
+            "wpg_ros.nodes.recorder",
+            name="wpg_recorder",
+            args=["--out", str(mcap_path), "--topics", *topics],
+            params={"use_sim_time": True},
+        )
         ctx = Context()
         rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
         mon = Monitor(ctx, t_ns, pattern)
         try:
-            say(f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
-                f"{env['ROS_DOMAIN_ID']}), waiting for the graph ...")
+            say(
+                f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
+                f"{env['ROS_DOMAIN_ID']}), waiting for the graph ..."
+            )
             procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
-            mon.wait_subscribers(LANDMARK, 2, procs, 30.0)       # head_tracker + recorder
+            mon.wait_subscribers(LANDMARK, 2, procs, 30.0)  # head_tracker + recorder
             mon.publish(LANDMARK, point_stamped(landmark, 0.0))
             if obstacles:
                 mon.wait_subscribers(OBSTACLES, 2, procs, 30.0)  # planner + recorder
                 mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
-                procs.wait_for(lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
-                               30.0, "footstep_planner to take the obstacles", spin=mon.spin)
+                procs.wait_for(
+                    lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
+                    30.0,
+                    "footstep_planner to take the obstacles",
+                    spin=mon.spin,
+                )
             stop_at = None
             if footsteps is not None:
                 topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
@@ -277,7 +319,7 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=None,
                 stop_at = int(round(cmd_vel_time / pattern.sample_time))
             else:
                 topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
-            mon.wait_subscribers(topic, 2, procs, 30.0)          # planner + recorder
+            mon.wait_subscribers(topic, 2, procs, 30.0)  # planner + recorder
             mon.publish(topic, msg)
             say(f"wpg demo: sent {topic.name}; walking ...")
             deadline = time.monotonic() + timeout
@@ -289,36 +331,52 @@ def run_suite(out: str | Path, *, goal=None, footsteps=None, landmark=None,
                 if fail_on_error and mon.errors:
                     raise DemoError(mon.errors[0])
                 window = mon.plan_window() or window
-                if (stop_at is not None and window is not None and mon.last_command
-                        is not None and mon.last_command >= window[0] + stop_at):
-                    mon.publish(CMD_VEL, twist_msg())      # all zeros: stop in a still stance
+                if (
+                    stop_at is not None
+                    and window is not None
+                    and mon.last_command is not None
+                    and mon.last_command >= window[0] + stop_at
+                ):
+                    mon.publish(CMD_VEL, twist_msg())  # all zeros: stop in a still stance
                     say("wpg demo: sent a zero /cmd_vel; stopping ...")
                     stop_at = None
-                if (on_walking is not None and window is not None and mon.last_command
-                        is not None and mon.last_command >= window[0] + on_walking_sample):
+                if (
+                    on_walking is not None
+                    and window is not None
+                    and mon.last_command is not None
+                    and mon.last_command >= window[0] + on_walking_sample
+                ):
                     on_walking(procs, mon.last_command - window[0])
                     on_walking = None
                 if window is not None and mon.last_command is not None:
-                    done = (mon.last_command >= window[1] + SETTLE_SAMPLES and mon.still()
-                            and stop_at is None)
+                    done = (
+                        mon.last_command >= window[1] + SETTLE_SAMPLES
+                        and mon.still()
+                        and stop_at is None
+                    )
                     if time.monotonic() - last_print > 2.0:
                         last_print = time.monotonic()
                         k = mon.last_command - window[0]
-                        say(f"  sample {k}/{window[1] - window[0]} of the walk "
-                            f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)")
+                        say(
+                            f"  sample {k}/{window[1] - window[0]} of the walk "
+                            f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)"
+                        )
                     if done:
                         break
                 if not expect_walk and mon.errors:
                     break
                 if time.monotonic() > deadline:
                     what = "the plan" if window is None else "the end of the walk"
-                    raise DemoError(f"timed out after {timeout:.0f} s waiting for {what}"
-                                    + (f" ({mon.errors[0]})" if mon.errors else ""))
+                    raise DemoError(
+                        f"timed out after {timeout:.0f} s waiting for {what}"
+                        + (f" ({mon.errors[0]})" if mon.errors else "")
+                    )
             compute = time.monotonic() - t_wall
             code = recorder.stop()
             if code != 0:
-                raise DemoError(f"the recorder exited with status {code}: "
-                                f"{recorder.output_tail(5)}")
+                raise DemoError(
+                    f"the recorder exited with status {code}: {recorder.output_tail(5)}"
+                )
         except ProcessError as exc:
             raise DemoError(str(exc).splitlines()[0] + "\n" + str(exc)) from None
         finally:

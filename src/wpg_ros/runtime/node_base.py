@@ -37,7 +37,6 @@ from wpg_ros.runtime.diagnostics import Diagnostics, TickTimer
 from wpg_ros.runtime.executor import spin
 from wpg_ros.runtime.parameters import NODES_PARAMS, ParameterError, declare_parameters
 
-
 #: every wpg node's scheduling parameter: 0 = the normal scheduler, N > 0 = SCHED_FIFO at N
 SCHED_PARAM = "sched_priority"
 
@@ -56,8 +55,10 @@ def set_realtime_priority(priority: int) -> str:
         for tid in os.listdir("/proc/self/task"):
             os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, OSError) as exc:
-        return (f"{SCHED_PARAM} {priority}: SCHED_FIFO refused ({exc.strerror or exc}; needs "
-                "CAP_SYS_NICE or an rtprio limit); normal scheduling")
+        return (
+            f"{SCHED_PARAM} {priority}: SCHED_FIFO refused ({exc.strerror or exc}; needs "
+            "CAP_SYS_NICE or an rtprio limit); normal scheduling"
+        )
     return ""
 
 
@@ -68,12 +69,20 @@ class WpgNode(Node):
     NAME = "wpg_node"
     PARAMS: Path = NODES_PARAMS
 
-    def __init__(self, node_name: str | None = None, *, params_file: str | Path | None = None,
-                 section: str | None = None, hardware_id: str = "", **kwargs):
+    def __init__(
+        self,
+        node_name: str | None = None,
+        *,
+        params_file: str | Path | None = None,
+        section: str | None = None,
+        hardware_id: str = "",
+        **kwargs,
+    ):
         node_name = node_name or self.NAME
         super().__init__(node_name, **kwargs)
         self.params: dict[str, Any] = declare_parameters(
-            self, params_file or self.PARAMS, section or node_name, self.PARAMS)
+            self, params_file or self.PARAMS, section or node_name, self.PARAMS
+        )
         self.diagnostics = Diagnostics(self, hardware_id=hardware_id)
         self.tick_timer = TickTimer()
         if SCHED_PARAM not in self.params:
@@ -105,12 +114,14 @@ class WpgNode(Node):
         """A publisher of ``topic`` with its QoS; ``deep_history``: a deep history
         (wpg_msgs_py.qos.deep), for per-sample streams that must reach the recorder and the
         estimator even when one lags for a moment."""
-        return self.create_publisher(topic.type, topic.name,
-                                     deep(topic.qos) if deep_history else topic.qos)
+        return self.create_publisher(
+            topic.type, topic.name, deep(topic.qos) if deep_history else topic.qos
+        )
 
     def subscription(self, topic: Topic, callback: Callable, *, raw: bool = False, qos=None):
-        return self.create_subscription(topic.type, topic.name, callback,
-                                        topic.qos if qos is None else qos, raw=raw)
+        return self.create_subscription(
+            topic.type, topic.name, callback, topic.qos if qos is None else qos, raw=raw
+        )
 
 
 #: Set to a directory to profile each node's spin with cProfile (``<dir>/<node>.prof``).
@@ -127,8 +138,7 @@ def _profiler():
 
 
 #: refused parameters (rclpy's parameter machinery, or a file the node cannot use)
-PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
-                    ParameterError)
+PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException, ParameterError)
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -150,7 +160,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         gc.freeze()
         if profile is not None:
             profile.enable()
-        spin(node)  # wpg_ros.runtime.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
+        spin(
+            node
+        )  # wpg_ros.runtime.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except PARAMETER_ERRORS as exc:  # a bad parameter: one line, no traceback

@@ -71,8 +71,7 @@ def load_descriptors(path: str | Path) -> dict[str, dict[str, Any]]:
 
 def descriptor(name: str, spec: Mapping[str, Any], default: Any) -> ParameterDescriptor:
     """The rclpy descriptor of ``name`` (read-only, with its range)."""
-    d = ParameterDescriptor(name=name, description=str(spec.get("description", "")),
-                            read_only=True)
+    d = ParameterDescriptor(name=name, description=str(spec.get("description", "")), read_only=True)
     lo_hi = spec.get("range")
     if lo_hi is not None:
         lo, hi = lo_hi
@@ -81,15 +80,17 @@ def descriptor(name: str, spec: Mapping[str, Any], default: Any) -> ParameterDes
         if isinstance(default, int):
             d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
         else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
-                                                         to_value=float(hi), step=0.0)]
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+            ]
     if spec.get("choices"):
         d.additional_constraints = "one of: " + ", ".join(map(str, spec["choices"]))
     return d
 
 
-def declare_parameters(node: Node, path: str | Path, section: str,
-                       descriptors_file: str | Path | None = None) -> dict[str, Any]:
+def declare_parameters(
+    node: Node, path: str | Path, section: str, descriptors_file: str | Path | None = None
+) -> dict[str, Any]:
     """Declare every parameter of ``section`` (YAML value = default) with its descriptor from
     the file's ``descriptors`` (over those of ``descriptors_file``, the suite's own file of
     that kind, so a user's file need not repeat them); return the values.
@@ -97,8 +98,10 @@ def declare_parameters(node: Node, path: str | Path, section: str,
     ``use_sim_time`` (already declared by rclpy) is set instead of declared, unless it was
     overridden on the command line. A parameter without a descriptor is a file error.
     """
-    specs = {**(load_descriptors(descriptors_file) if descriptors_file else {}),
-             **load_descriptors(path)}
+    specs = {
+        **(load_descriptors(descriptors_file) if descriptors_file else {}),
+        **load_descriptors(path),
+    }
     values: dict[str, Any] = {}
     for name, default in load_params_section(path, section).items():
         if name == "use_sim_time":
@@ -107,16 +110,20 @@ def declare_parameters(node: Node, path: str | Path, section: str,
             values[name] = node.get_parameter(name).value
             continue
         if isinstance(default, list) and not default:
-            raise ParameterError(f"{path}: parameter {section}.{name} is an empty list; "
-                                 "give at least one element so its type is known")
+            raise ParameterError(
+                f"{path}: parameter {section}.{name} is an empty list; "
+                "give at least one element so its type is known"
+            )
         if name not in specs:
-            raise ParameterError(f"{path}: parameter {section}.{name} has no entry in "
-                                 f"{DESCRIPTORS}")
+            raise ParameterError(
+                f"{path}: parameter {section}.{name} has no entry in {DESCRIPTORS}"
+            )
         spec = specs[name]
         value = node.declare_parameter(name, default, descriptor(name, spec, default)).value
         choices = spec.get("choices")
         if choices and value not in choices:
             raise InvalidParameterValueException(
-                name, value, f"{name} must be one of {', '.join(map(str, choices))}")
+                name, value, f"{name} must be one of {', '.join(map(str, choices))}"
+            )
         values[name] = value
     return values

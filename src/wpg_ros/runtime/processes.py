@@ -49,8 +49,14 @@ def _set_pdeathsig() -> None:  # runs in the child between fork and exec
 class ManagedProcess:
     """One child process and the tail of its output."""
 
-    def __init__(self, name: str, argv: Sequence[str], env: Mapping[str, str] | None,
-                 cwd: str | os.PathLike | None = None, log_path: Path | None = None):
+    def __init__(
+        self,
+        name: str,
+        argv: Sequence[str],
+        env: Mapping[str, str] | None,
+        cwd: str | os.PathLike | None = None,
+        log_path: Path | None = None,
+    ):
         self.name = name
         self.argv = list(argv)
         self.tail: collections.deque[str] = collections.deque(maxlen=TAIL_LINES)
@@ -58,9 +64,15 @@ class ManagedProcess:
         preexec = _set_pdeathsig if sys.platform.startswith("linux") else None
         try:
             self.popen = subprocess.Popen(
-                self.argv, env=dict(env) if env is not None else None, cwd=cwd,
-                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                start_new_session=True, preexec_fn=preexec)
+                self.argv,
+                env=dict(env) if env is not None else None,
+                cwd=cwd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+                preexec_fn=preexec,
+            )
         except OSError as exc:
             if self._log:
                 self._log.close()
@@ -96,7 +108,8 @@ class ManagedProcess:
         how = f"signal {-code}" if code is not None and code < 0 else f"status {code}"
         tail = self.output_tail()
         return f"{self.name} (pid {self.pid}) exited with {how}" + (
-            f"; last output:\n{tail}" if tail else " (no output)")
+            f"; last output:\n{tail}" if tail else " (no output)"
+        )
 
     def _signal_group(self, sig: int) -> None:
         try:
@@ -111,8 +124,11 @@ class ManagedProcess:
 
     def stop(self, sigint_timeout: float = 5.0, sigterm_timeout: float = 3.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL to the process group; return the exit status."""
-        for sig, timeout in ((signal.SIGINT, sigint_timeout), (signal.SIGTERM, sigterm_timeout),
-                             (signal.SIGKILL, 5.0)):
+        for sig, timeout in (
+            (signal.SIGINT, sigint_timeout),
+            (signal.SIGTERM, sigterm_timeout),
+            (signal.SIGKILL, 5.0),
+        ):
             if not self.alive():
                 break
             self._signal_group(sig)
@@ -132,9 +148,15 @@ class ManagedProcess:
 class ProcessGroup:
     """The set of child processes of one launcher run (a context manager)."""
 
-    def __init__(self, env: Mapping[str, str] | None = None, *, log_dir: str | os.PathLike | None = None,
-                 cwd: str | os.PathLike | None = None, sigint_timeout: float = 5.0,
-                 sigterm_timeout: float = 3.0):
+    def __init__(
+        self,
+        env: Mapping[str, str] | None = None,
+        *,
+        log_dir: str | os.PathLike | None = None,
+        cwd: str | os.PathLike | None = None,
+        sigint_timeout: float = 5.0,
+        sigterm_timeout: float = 3.0,
+    ):
         self.env = dict(os.environ if env is None else env)
         self.log_dir = Path(log_dir) if log_dir is not None else None
         self.cwd = cwd
@@ -145,8 +167,9 @@ class ProcessGroup:
         atexit.register(self.stop_all)
 
     # ------------------------------------------------------------------ starting
-    def start(self, name: str, argv: Sequence[str], env: Mapping[str, str] | None = None
-              ) -> ManagedProcess:
+    def start(
+        self, name: str, argv: Sequence[str], env: Mapping[str, str] | None = None
+    ) -> ManagedProcess:
         """Start ``argv`` as child ``name`` (env: the group's, updated with ``env``)."""
         if any(p.name == name for p in self.processes):
             raise ProcessError(f"a process named {name!r} was already started")
@@ -161,13 +184,19 @@ class ProcessGroup:
         self.processes.append(proc)
         return proc
 
-    def start_node(self, module: str, *, name: str | None = None,
-                   params: Mapping[str, object] | None = None,
-                   params_file: str | os.PathLike | None = None,
-                   remaps: Mapping[str, str] | None = None,
-                   args: Sequence[str] = (), env: Mapping[str, str] | None = None
-                   ) -> ManagedProcess:
-        """``python -m <module> <args> --ros-args [-r __node:=name] [--params-file F] [-p k:=v]``."""
+    def start_node(
+        self,
+        module: str,
+        *,
+        name: str | None = None,
+        params: Mapping[str, object] | None = None,
+        params_file: str | os.PathLike | None = None,
+        remaps: Mapping[str, str] | None = None,
+        args: Sequence[str] = (),
+        env: Mapping[str, str] | None = None,
+    ) -> ManagedProcess:
+        """``python -m <module> <args> --ros-args [-r __node:=name] [--params-file F]
+        [-p k:=v]``."""
         argv = [sys.executable, "-m", module, *args, "--ros-args"]
         if name is not None:
             argv += ["-r", f"__node:={name}"]
@@ -218,8 +247,9 @@ class ProcessGroup:
         ctx = Context()
         rclpy.init(context=ctx, domain_id=int(self.env["ROS_DOMAIN_ID"]))
         try:
-            probe = rclpy.create_node(f"wpg_probe_{os.getpid()}", context=ctx,
-                                      start_parameter_services=False)
+            probe = rclpy.create_node(
+                f"wpg_probe_{os.getpid()}", context=ctx, start_parameter_services=False
+            )
             try:
                 self._wait_nodes_with(probe, wanted, timeout)
             finally:
@@ -242,10 +272,12 @@ class ProcessGroup:
             codes[p.name] = p.stop(self.sigint_timeout, self.sigterm_timeout)
         return codes
 
-    def __enter__(self) -> "ProcessGroup":
+    def __enter__(self) -> ProcessGroup:
         if threading.current_thread() is threading.main_thread():
+
             def on_sigterm(signum, frame):
                 raise SystemExit(128 + signum)
+
             self._old_sigterm = signal.signal(signal.SIGTERM, on_sigterm)
         return self
 
