@@ -4,8 +4,13 @@ Subscriptions are ``raw=True`` (the CDR bytes as received, nothing re-serialised
 topic's contract QoS, so latched topics (``/wpg/footsteps``, ``/landmark``) are received by a
 late recorder too; ``/clock`` is best-effort. Log time = receive time on the node clock (the
 simulated time if ``use_sim_time``, like ``ros2 bag record --use-sim-time``); header stamps are
-untouched. The file is :class:`wpg_ros.recording.mcap_io.McapRosWriter`'s: complete on a clean stop
-(SIGINT/SIGTERM), absent otherwise.
+untouched. The file is :class:`wpg_ros.recording.mcap_io.McapRosWriter`'s: complete on a stop
+(SIGINT/SIGTERM: a signal never interrupts a write, see
+:func:`wpg_ros.runtime.node_base.run_node`; the recorder takes no message after it and finishes
+the file), checked on close (what the file
+holds, per topic, equals what was written; otherwise an error and exit status 1, and the file
+stays ``<out>.tmp``). A recorder killed outright (SIGKILL) leaves ``<out>.tmp``:
+``wpg bag recover <out>.tmp <out>`` keeps its whole messages.
 
 Run: ``python -m wpg_ros.nodes.recorder --out run.mcap [--topics /joint_states /diagnostics]``
 (default: every contract topic except /clock).
@@ -43,9 +48,15 @@ class Recorder(Node):
         self.topics = [t if isinstance(t, Topic) else lookup(t) for t in topics]
         self.writer = McapRosWriter(out)
         self.counts = {t.name: 0 for t in self.topics}
-        for t in self.topics:
-            self.writer.add_topic(t.name, t.type, t.qos)
-            self.create_subscription(t.type, t.name, self._callback(t.name), deep(t.qos), raw=True)
+        try:
+            for t in self.topics:
+                self.writer.add_topic(t.name, t.type, t.qos)
+                self.create_subscription(
+                    t.type, t.name, self._callback(t.name), deep(t.qos), raw=True
+                )
+        except BaseException:  # stopped or failed while starting: leave no file behind
+            self.writer.abort()
+            raise
         self.get_logger().info(f"recording {len(self.topics)} topics to {out}")
 
     def _callback(self, name: str):
@@ -57,9 +68,16 @@ class Recorder(Node):
         return on_message
 
     def close(self) -> None:
-        """Finish the MCAP file (idempotent)."""
+        """Take no more messages, finish and check the MCAP file (idempotent). Raises
+        :class:`~wpg_ros.recording.mcap_io.McapError` if the file does not hold what was
+        written (run_node: exit status 1)."""
+        for sub in list(self.subscriptions):
+            self.destroy_subscription(sub)
         path = self.writer.close()
-        self.get_logger().info(f"wrote {self.writer.message_count} messages to {path}")
+        self.get_logger().info(
+            f"wrote {self.writer.message_count} messages to {path} (checked: the file holds "
+            "every message written)"
+        )
 
 
 def main(args: list[str] | None = None) -> int:

@@ -17,18 +17,28 @@ What :class:`McapRosWriter` writes is what ``ros2 bag record -s mcap`` writes (J
 
 The file is written to ``<path>.tmp`` and renamed to ``path`` by :meth:`McapRosWriter.close`,
 so no half-written file survives an error (used as a context manager, an exception aborts).
+Before the rename, :meth:`McapRosWriter.close` reads the finished file back (:func:`check_file`)
+and compares what it holds, channel by channel, with what the writer counted; a file that
+differs stays ``<path>.tmp`` and close raises :class:`McapError`. A ``<path>.tmp`` left by a
+killed writer becomes a valid file of its whole messages with :func:`recover`
+(``wpg bag recover``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import re
+from collections import Counter
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
@@ -156,12 +166,18 @@ class McapError(RuntimeError):
 
 
 class _Channel:
-    __slots__ = ("id", "topic", "type_name", "qos", "count", "type_hash")
+    __slots__ = ("id", "topic", "type_name", "qos", "count", "type_hash", "qos_dicts")
 
-    def __init__(self, cid: int, topic: str, tname: str, qos: QoSProfile, thash: str):
+    def __init__(
+        self, cid: int, topic: str, tname: str, qos: QoSProfile | None, thash: str, qos_dicts=None
+    ):
         self.id, self.topic, self.type_name, self.qos = cid, topic, tname, qos
         self.type_hash = thash
+        self.qos_dicts = qos_dicts  # the rosbag2 QoS dicts when there is no QoSProfile (recover)
         self.count = 0
+
+    def offered_qos(self) -> list[dict]:
+        return [wqos.qos_to_dict(self.qos)] if self.qos is not None else list(self.qos_dicts or [])
 
 
 class McapRosWriter:
@@ -231,6 +247,35 @@ class McapRosWriter:
             topic=topic, message_encoding="cdr", schema_id=sid, metadata=meta
         )
         self._channels[topic] = _Channel(cid, topic, tname, qos, thash)
+
+    def _register_raw(self, channel: Channel, schema: Schema) -> _Channel:
+        """Register a channel read from another file as is (schema, metadata: recover)."""
+        self._check_open()
+        existing = self._channels.get(channel.topic)
+        if existing is not None:
+            return existing
+        sid = self._schemas.get(schema.name)
+        if sid is None:
+            sid = self._writer.register_schema(
+                name=schema.name, encoding=schema.encoding, data=schema.data
+            )
+            self._schemas[schema.name] = sid
+        meta = dict(channel.metadata)
+        try:
+            qos_dicts = yaml.safe_load(meta.get("offered_qos_profiles", "[]")) or []
+        except yaml.YAMLError:
+            qos_dicts = []
+        cid = self._writer.register_channel(
+            topic=channel.topic,
+            message_encoding=channel.message_encoding,
+            schema_id=sid,
+            metadata=meta,
+        )
+        ch = _Channel(
+            cid, channel.topic, schema.name, None, meta.get("topic_type_hash", ""), qos_dicts
+        )
+        self._channels[channel.topic] = ch
+        return ch
 
     # ------------------------------------------------------------------ writing
 
@@ -308,7 +353,7 @@ class McapRosWriter:
                         "name": ch.topic,
                         "type": ch.type_name,
                         "serialization_format": "cdr",
-                        "offered_qos_profiles": [wqos.qos_to_dict(ch.qos)],
+                        "offered_qos_profiles": ch.offered_qos(),
                         "type_description_hash": ch.type_hash,
                     },
                     "message_count": ch.count,
@@ -330,8 +375,15 @@ class McapRosWriter:
             "ros_distro": ROS_DISTRO,
         }
 
+    def channel_counts(self) -> dict[str, int]:
+        """``{topic: messages written}`` (every registered topic, zeros included)."""
+        return {ch.topic: ch.count for ch in self._channels.values()}
+
     def close(self) -> Path:
-        """Write the metadata and summary, then atomically rename ``<path>.tmp`` to ``path``."""
+        """Write the metadata and summary, check the file (:func:`check_file`: it must hold, per
+        channel, exactly the messages written), then atomically rename ``<path>.tmp`` to
+        ``path``. A file that fails the check stays ``<path>.tmp`` (:func:`recover`) and
+        :class:`McapError` says what differs."""
         if self._closed:
             return self.path
         try:
@@ -343,11 +395,24 @@ class McapRosWriter:
             self._file.flush()
             os.fsync(self._file.fileno())
             self._file.close()
-            os.replace(self.tmp_path, self.path)
         except BaseException:
             self.abort()
             raise
         self._closed = True
+        check = check_file(self.tmp_path)
+        problems = list(check.problems)
+        expected = self.channel_counts()
+        for topic in sorted(set(expected) | set(check.stored)):
+            want, got = expected.get(topic, 0), check.stored.get(topic, 0)
+            if want != got:
+                problems.append(f"{topic}: wrote {want} messages, the file holds {got}")
+        if problems:
+            raise McapError(
+                f"{self.tmp_path}: the recording does not hold what was written ("
+                + "; ".join(problems[:5])
+                + f"); left as {self.tmp_path.name} (wpg bag recover)"
+            )
+        os.replace(self.tmp_path, self.path)
         return self.path
 
     def abort(self) -> None:
@@ -369,6 +434,139 @@ class McapRosWriter:
             self.close()
         else:
             self.abort()
+
+
+# --------------------------------------------------------------------------- checking, recovery
+
+
+@dataclass
+class FileCheck:
+    """What :func:`check_file` found: ``stored`` (read through the index, per topic),
+    ``statistics`` (the summary's counts, per topic), ``sequential`` (read record by record),
+    and ``problems`` (empty for a sound file)."""
+
+    path: Path
+    stored: dict[str, int] = dataclasses.field(default_factory=dict)
+    statistics: dict[str, int] = dataclasses.field(default_factory=dict)
+    sequential: dict[str, int] = dataclasses.field(default_factory=dict)
+    problems: list[str] = dataclasses.field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.stored.values())
+
+
+def check_file(path: str | os.PathLike) -> FileCheck:
+    """Read an MCAP file twice, through its summary and index and record by record, and
+    compare: the statistics, the messages the index reaches and the messages in the data
+    section, per channel, must agree (a half-written record, a chunk missing from the index,
+    statistics that count a message not stored all show here)."""
+    out = FileCheck(Path(path))
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                out.problems.append("no summary section")
+                return out
+            if summary.statistics is None:
+                out.problems.append("no statistics")
+            topic_of = {cid: ch.topic for cid, ch in summary.channels.items()}
+            for cid, n in (
+                summary.statistics.channel_message_counts if summary.statistics else {}
+            ).items():
+                out.statistics[topic_of.get(cid, f"channel {cid}")] = n
+            stored: Counter[str] = Counter()
+            for _, channel, _ in reader.iter_messages(log_time_order=False):
+                stored[channel.topic] += 1
+            out.stored = dict(stored)
+            if summary.statistics is not None and summary.statistics.message_count != sum(
+                stored.values()
+            ):
+                out.problems.append(
+                    f"statistics count {summary.statistics.message_count} messages, "
+                    f"the index reaches {sum(stored.values())}"
+                )
+    except Exception as exc:
+        out.problems.append(f"unreadable through its index ({type(exc).__name__}: {exc})")
+        return out
+    try:
+        seq: Counter[str] = Counter()
+        channels: dict[int, str] = {}
+        with open(path, "rb") as f:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, Message):
+                    seq[channels.get(record.channel_id, f"channel {record.channel_id}")] += 1
+        out.sequential = dict(seq)
+    except Exception as exc:
+        out.problems.append(f"unreadable record by record ({type(exc).__name__}: {exc})")
+        return out
+    for topic in sorted(set(out.stored) | set(out.statistics) | set(out.sequential)):
+        n_stat, n_idx = out.statistics.get(topic, 0), out.stored.get(topic, 0)
+        n_seq = out.sequential.get(topic, 0)
+        if not n_stat == n_idx == n_seq:
+            out.problems.append(
+                f"{topic}: statistics {n_stat}, index {n_idx}, data section {n_seq}"
+            )
+    return out
+
+
+@dataclass
+class Recovery:
+    """What :func:`recover` kept: messages per topic, and why it stopped reading."""
+
+    out: Path
+    kept: dict[str, int]
+    stopped: str  # '' when the input ended cleanly (a complete file)
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.kept.values())
+
+
+def recover(src: str | os.PathLike, dst: str | os.PathLike) -> Recovery:
+    """Rewrite the MCAP (or the ``.tmp`` of a killed writer) ``src`` as a valid ``dst``: read
+    its records in order (as ``ros2 bag reindex`` does for rosbag2), stop at the first
+    truncated or corrupt one, keep the schemas and channels (metadata, QoS) and every whole
+    message, and write them with a fresh summary, index and ``rosbag2`` metadata. ``dst`` is
+    then checked like any recording (:meth:`McapRosWriter.close`)."""
+    schemas_by_id: dict[int, Schema] = {}
+    w = McapRosWriter(dst)
+    ids: dict[int, _Channel] = {}
+    kept: Counter[str] = Counter()
+    stopped = ""
+    try:
+        with open(src, "rb") as f:
+            try:
+                for record in StreamReader(f, validate_crcs=True).records:
+                    if isinstance(record, Schema):
+                        schemas_by_id[record.id] = record
+                    elif isinstance(record, Channel):
+                        schema = schemas_by_id.get(record.schema_id)
+                        if schema is None:
+                            raise McapError(f"channel {record.topic} before its schema")
+                        ids[record.id] = w._register_raw(record, schema)
+                    elif isinstance(record, Message):
+                        ch = ids.get(record.channel_id)
+                        if ch is None:
+                            raise McapError(f"message on unknown channel {record.channel_id}")
+                        w._add(ch, record.data, record.log_time, record.publish_time)
+                        kept[ch.topic] += 1
+            except McapError as exc:
+                stopped = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+            except (ValueError, EOFError, OSError, IndexError) as exc:  # a corrupt record
+                stopped = f"{type(exc).__name__}: {exc}"
+        path = w.close()
+    except BaseException:
+        w.abort()
+        raise
+    return Recovery(path, dict(kept), stopped)
 
 
 def read_messages(

@@ -18,15 +18,28 @@ of CPU per message, most of a node's budget at 100 Hz (bench/ros.py).
   service clients and ``spin_until_future_complete`` keep working.
 
 Callback groups are not consulted: one thread runs everything, so nothing can overlap. The
-executor is the same wait on the same rcl entities as rclpy's, so discovery, QoS and shutdown
-(SIGINT, ``rclpy.shutdown``) behave as with rclpy's executor (unlike the experimental
-``EventsExecutor``, whose nodes late joiners did not discover here).
+executor is the same wait on the same rcl entities as rclpy's, so discovery, QoS and
+``rclpy.shutdown`` behave as with rclpy's executor (unlike the experimental ``EventsExecutor``,
+whose nodes late joiners did not discover here).
+
+Stopping (:class:`StopSignals`): a node process does not let SIGINT/SIGTERM raise inside a
+callback (a ``KeyboardInterrupt`` in the middle of an MCAP record damaged the recorder's file).
+The handlers only record the signal and wake the executor; :meth:`LeanExecutor.spin` then
+returns before it dispatches anything more, and the node finishes what it holds (the recorder
+its file). A Python signal handler runs only when the main thread runs Python, not while it
+sits in ``rcl_wait``, so the wake-up goes through ``signal.set_wakeup_fd``: the C-level handler
+writes the signal number to a pipe, a watcher thread reads it and triggers the executor's guard
+condition, and the wait returns at once (an idle node stops within milliseconds).
 """
 
 from __future__ import annotations
 
 import inspect
+import os
+import signal
+import threading
 import time
+from collections.abc import Callable
 
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -92,12 +105,150 @@ class _Entities:
         return ws
 
 
-class LeanExecutor(Executor):
-    """Single-threaded executor calling every ready callback of a wait directly (see module)."""
+class StopSignals:
+    """SIGINT and SIGTERM as a stop request, never as an exception in the middle of work.
 
-    def __init__(self, *, context=None) -> None:
+    >>> stop = StopSignals().install()   # in the main thread
+    >>> ... build the node ...           # until arm(): a signal raises KeyboardInterrupt
+    >>> stop.arm()                       # from now on a signal only sets stop.signum
+    >>> spin(node, stop=stop)            # returns promptly once a signal came
+
+    Before :meth:`arm` (start-up, nothing to protect) a signal raises ``KeyboardInterrupt`` as
+    Python's default SIGINT handler does, so a node stops while it is still building. After it,
+    the handler records the first signal (:attr:`signum`) and every registered waker is called
+    (from a watcher thread fed by ``signal.set_wakeup_fd``, so a wait in C code returns too).
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._armed = False
+        self._wakers: list[Callable[[], None]] = []
+        self._lock = threading.Lock()
+        self._old: dict[int, object] = {}
+        self._old_fd: int | None = None
+        self._pipe: tuple[int, int] | None = None
+        self._thread: threading.Thread | None = None
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def name(self) -> str:
+        """'SIGINT' / 'SIGTERM' of the stop request ('' if none)."""
+        return signal.Signals(self.signum).name if self.signum is not None else ""
+
+    def install(self) -> StopSignals:
+        """Install the handlers (main thread only); returns self."""
+        r, w = os.pipe()
+        os.set_blocking(w, False)
+        self._pipe = (r, w)
+        self._old_fd = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+        for s in self.SIGNALS:
+            self._old[s] = signal.signal(s, self._on_signal)
+        self._thread = threading.Thread(target=self._watch, name="wpg-stop-signals", daemon=True)
+        self._thread.start()
+        return self
+
+    def arm(self) -> None:
+        """From now on a signal only sets the flag and wakes (no exception)."""
+        self._armed = True
+
+    def request(self, signum: int = signal.SIGINT) -> None:
+        """A stop request from code (as if ``signum`` had come)."""
+        self._note(signum)
+
+    def add_waker(self, fn: Callable[[], None]) -> None:
+        with self._lock:
+            self._wakers.append(fn)
+        if self.requested:
+            self._wake()
+
+    def remove_waker(self, fn: Callable[[], None]) -> None:
+        with self._lock:
+            if fn in self._wakers:
+                self._wakers.remove(fn)
+
+    def _note(self, signum: int) -> None:
+        if self.signum is None:
+            self.signum = int(signum)
+        self._wake()
+
+    def _wake(self) -> None:
+        with self._lock:
+            wakers = list(self._wakers)
+        for fn in wakers:
+            try:
+                fn()
+            except Exception:  # a guard condition already destroyed: nothing left to wake
+                pass
+
+    def _on_signal(self, signum, frame) -> None:
+        self._note(signum)
+        if not self._armed:
+            raise KeyboardInterrupt
+
+    def _watch(self) -> None:
+        assert self._pipe is not None
+        r = self._pipe[0]
+        while True:
+            try:
+                data = os.read(r, 64)
+            except OSError:
+                return
+            if not data:
+                return
+            hits = [b for b in data if b in self.SIGNALS]
+            if hits and self._armed:
+                self._note(hits[0])
+
+    def uninstall(self) -> None:
+        """Restore the previous handlers and wake-up fd (main thread only)."""
+        if self._pipe is None:
+            return
+        for s, old in self._old.items():
+            signal.signal(s, old)  # type: ignore[arg-type]
+        self._old.clear()
+        signal.set_wakeup_fd(self._old_fd if self._old_fd is not None else -1)
+        r, w = self._pipe
+        self._pipe = None
+        os.close(w)  # the watcher reads EOF and ends
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        os.close(r)
+
+
+class LeanExecutor(Executor):
+    """Single-threaded executor calling every ready callback of a wait directly (see module).
+
+    ``stop``: a :class:`StopSignals`; once it is requested the executor dispatches nothing more
+    and :meth:`spin` returns (a signal wakes a wait at once)."""
+
+    def __init__(self, *, context=None, stop: StopSignals | None = None) -> None:
         super().__init__(context=context)
         self._entities: _Entities | None = None
+        self._stop = stop
+        self._stop_waker = None
+        if stop is not None:
+            guard = self._guard
+            self._stop_waker = guard.trigger
+            stop.add_waker(self._stop_waker)
+
+    def _stopped(self) -> bool:
+        return self._stop is not None and self._stop.requested
+
+    def spin(self) -> None:
+        """Execute callbacks until shutdown or a stop request."""
+        while self._context.ok() and not self._is_shutdown and not self._stopped():
+            self._spin_once(None)
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        if self._stop is not None and self._stop_waker is not None:
+            self._stop.remove_waker(self._stop_waker)
+            self._stop_waker = None
+        return super().shutdown(timeout_sec)
 
     def wake(self) -> None:
         self._entities = None  # a node's entities changed: rebuild before the next wait
@@ -124,7 +275,9 @@ class LeanExecutor(Executor):
         deadline = (
             None if timeout_sec is None or timeout_sec < 0 else (time.monotonic() + timeout_sec)
         )
-        while self._context.ok() and not self._is_shutdown and not future.done():
+        while (
+            self._context.ok() and not self._is_shutdown and not future.done()
+        ) and not self._stopped():
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
                 return
@@ -149,7 +302,7 @@ class LeanExecutor(Executor):
             self.create_task(result)
 
     def _spin_once(self, timeout_sec: float | None) -> None:
-        if self._is_shutdown or not self._context.ok():
+        if self._is_shutdown or not self._context.ok() or self._stopped():
             return
         if self._tasks and self._run_tasks():
             timeout_sec = 0.0  # tasks in progress: look for work without blocking
@@ -161,8 +314,8 @@ class LeanExecutor(Executor):
         timeout_ns = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
         with self._context.handle:
             ws = ents.wait(timeout_ns)
-        if self._is_shutdown:
-            return
+        if self._is_shutdown or self._stopped():
+            return  # a stop request: take nothing more
         if not self._context.ok():
             raise ExternalShutdownException()
         try:
@@ -223,11 +376,14 @@ class LeanExecutor(Executor):
             self.create_task(w.execute, data)  # runs at the start of the next spin_once
 
 
-def spin(node, executor: LeanExecutor | None = None) -> None:
-    """``rclpy.spin(node)`` with a :class:`LeanExecutor`."""
-    executor = executor or LeanExecutor(context=node.context)
+def spin(node, executor: LeanExecutor | None = None, stop: StopSignals | None = None) -> None:
+    """``rclpy.spin(node)`` with a :class:`LeanExecutor`; ``stop``: return on its request."""
+    own = executor is None
+    executor = executor or LeanExecutor(context=node.context, stop=stop)
     executor.add_node(node)
     try:
         executor.spin()
     finally:
         executor.remove_node(node)
+        if own:
+            executor.shutdown(timeout_sec=0)

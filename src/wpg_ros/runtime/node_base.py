@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import gc
 import os
-import signal
 import sys
 import time
 import traceback
@@ -34,7 +33,7 @@ from wpg_msgs_py.pipeline import period_ns
 from wpg_msgs_py.qos import deep
 from wpg_msgs_py.topics import Topic
 from wpg_ros.runtime.diagnostics import Diagnostics, TickTimer
-from wpg_ros.runtime.executor import spin
+from wpg_ros.runtime.executor import StopSignals, spin
 from wpg_ros.runtime.parameters import NODES_PARAMS, ParameterError, declare_parameters
 
 #: every wpg node's scheduling parameter: 0 = the normal scheduler, N > 0 = SCHED_FIFO at N
@@ -144,25 +143,35 @@ PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeExceptio
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """``rclpy.init``, build the node, spin until Ctrl-C / SIGTERM / shutdown, clean up.
 
+    SIGINT and SIGTERM never raise inside a callback: rclpy's own handlers are off
+    (``SignalHandlerOptions.NO``) and :class:`~wpg_ros.runtime.executor.StopSignals` only
+    records the signal and wakes the executor, which returns before it takes anything more;
+    then the node's ``close()`` runs (the recorder finishes its file) with the signals still
+    caught, so a second signal cannot cut it short either. While the node is being built a
+    signal still raises (nothing to protect yet).
+
     Returns the process exit status (0 on a requested stop, 2 on a refused parameter, 1 on
-    any other exception).
+    any other exception, ``close()``'s included).
     """
-    rclpy.init(args=sys.argv if args is None else args)
-    # SIGTERM (from wpg_ros.runtime.processes) stops as cleanly as Ctrl-C.
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(
+        args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO
+    )
+    stop = StopSignals().install()
     node = None
     status = 0
     profile = _profiler()
     try:
         node = factory()
+        stop.arm()  # from here on a signal is a request, never an exception
         # everything built so far (models, modules, solvers) lives as long as the process: out
         # of the cyclic GC's reach, a full collection takes ~0 ms instead of 13-23 ms (pik node)
         gc.freeze()
         if profile is not None:
             profile.enable()
-        spin(
-            node
-        )  # wpg_ros.runtime.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
+        # wpg_ros.runtime.executor.LeanExecutor: rclpy's executor costs ~1 ms per message
+        spin(node, stop=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except PARAMETER_ERRORS as exc:  # a bad parameter: one line, no traceback
@@ -178,13 +187,19 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         traceback.print_exc()
         status = 1
     finally:
+        stop.arm()  # cleaning up: a signal now must not interrupt close()
         if profile is not None and node is not None:
             profile.disable()
             profile.dump_stats(Path(os.environ[PROFILE_ENV]) / f"{node.get_name()}.prof")
         if node is not None:
             close = getattr(node, "close", None)
             if callable(close):
-                close()
+                try:
+                    close()
+                except Exception as exc:  # e.g. a recording that failed its check: exit 1
+                    print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
+                    status = 1
             node.destroy_node()
         rclpy.try_shutdown()
+        stop.uninstall()
     return status
