@@ -1,12 +1,22 @@
-"""Typed parameters of the pattern generator, loaded from ``params/pattern.yaml``.
+"""The typed loader of the parameter files, and the pattern generator's parameters
+(``params/pattern.yaml``).
 
-Each section of the YAML maps onto one frozen dataclass; unknown keys are refused so that a typo
-in a parameter file is an error, not a silently ignored setting.
+:func:`from_dict` fills a dataclass from a parsed YAML mapping by its type annotations; it reads
+pattern.yaml (here), planner.yaml (``wpg_core.planner.config``), nao.yaml (``wpg_core.model``)
+and physics.yaml (``wpg_core.physics.config``). Each section maps onto one frozen dataclass;
+unknown keys are refused so that a typo in a parameter file is an error, not a silently ignored
+setting. (The ROS parameter files, nodes.yaml and nao_hal.yaml, are rclpy's.)
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
+import numbers
+import reprlib
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -107,7 +117,7 @@ class PatternParams:
     ik: IKParams = field(default_factory=IKParams)
     landmark: tuple[float, float, float] = (1.0, 1.0, 0.5)
 
-    def replace(self, **changes: Any) -> "PatternParams":
+    def replace(self, **changes: Any) -> PatternParams:
         """A copy with top-level fields or ``section.field`` keys changed."""
         return from_dict(PatternParams, _merge(dataclasses.asdict(self), changes))
 
@@ -125,48 +135,137 @@ def _merge(base: dict, changes: dict) -> dict:
     return out
 
 
-def _default_of(f: dataclasses.Field) -> Any:
-    """The value of ``f``'s default factory (every params field has a default or a factory)."""
-    if f.default_factory is dataclasses.MISSING:
-        raise TypeError(f"params field {f.name!r} has neither a default nor a default factory")
-    return f.default_factory()
+class _BadValueError(Exception):
+    """A bad value at a key path (``from_dict`` turns it into a one-line ``ParamsError``)."""
 
 
-def from_dict(cls, raw: dict, where: str = ""):
-    """Build dataclass ``cls`` from ``raw``, converting nested sections and checking types."""
+def from_dict(cls, raw, where: str = "", error: type[ParamsError] = ParamsError):
+    """Build dataclass ``cls`` from ``raw`` (a parsed YAML mapping) by its type annotations.
+
+    Every key must be a field, every field without a default must be given; the values are
+    converted and checked by annotation: nested dataclasses, ``int`` (integral), ``float``
+    (finite), ``bool``, ``str``, ``X | None``, ``tuple[X, ...]``, fixed ``tuple[X, Y, ...]``,
+    ``list[X]`` and ``dict[str, X]`` of any of these. A bad value raises ``error`` with one line
+    naming the file ``where`` and the key path, e.g. ``nao.yaml: bodies[3].mass: expected a
+    number, got 'x'``.
+    """
+    try:
+        return _dataclass(cls, raw, "")
+    except _BadValueError as bad:
+        path, message = bad.args
+        head = ": ".join(p for p in (where, path) if p) or cls.__name__
+        raise error(f"{head}: {message}") from None
+
+
+@functools.cache
+def _hints(cls) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+_show = reprlib.repr  # a value in a message: short, one line
+
+
+def _dataclass(cls, raw, path: str):
     if not isinstance(raw, dict):
-        raise ParamsError(f"{where or cls.__name__}: expected a mapping, got {raw!r}")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+        raise _BadValueError(path, f"expected a mapping, got {_show(raw)}")
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = set(raw) - set(fields)
     if unknown:
-        raise ParamsError(f"{where or cls.__name__}: unknown key(s) {sorted(unknown)}")
+        raise _BadValueError(path, f"unknown key(s) {sorted(unknown, key=str)}")
+    missing = [
+        name
+        for name, f in fields.items()
+        if name not in raw
+        and f.default is dataclasses.MISSING
+        and f.default_factory is dataclasses.MISSING
+    ]
+    if missing:
+        raise _BadValueError(path, f"missing key(s) {missing}")
+    hints = _hints(cls)
     kwargs = {}
     for name, value in raw.items():
-        f = fields[name]
-        default = f.default if f.default is not dataclasses.MISSING else _default_of(f)
-        label = f"{where}.{name}" if where else name
-        if dataclasses.is_dataclass(default):
-            kwargs[name] = from_dict(type(default), value, label)
-        elif isinstance(default, bool):
-            kwargs[name] = bool(value)
-        elif isinstance(default, int):
-            if isinstance(value, bool) or int(value) != value:
-                raise ParamsError(f"{label}: expected an integer, got {value!r}")
-            kwargs[name] = int(value)
-        elif isinstance(default, float):
-            try:
-                kwargs[name] = float(value)
-            except (TypeError, ValueError):
-                raise ParamsError(f"{label}: expected a number, got {value!r}") from None
-            if kwargs[name] != kwargs[name] or abs(kwargs[name]) == float("inf"):
-                raise ParamsError(f"{label}: expected a finite number, got {value!r}")
-        elif isinstance(default, tuple):
-            kwargs[name] = tuple(float(v) for v in value)
-            if len(kwargs[name]) != len(default):
-                raise ParamsError(f"{label}: expected {len(default)} numbers, got {value!r}")
-        else:
-            kwargs[name] = value
+        hint, default = hints[name], fields[name].default
+        if hint is tuple and isinstance(default, tuple):  # bare: as many numbers as the default
+            hint = types.GenericAlias(tuple, (float,) * len(default))
+        kwargs[name] = _value(hint, value, f"{path}.{name}" if path else name)
     return cls(**kwargs)
+
+
+def _value(hint, value, path: str):
+    """``value`` converted to annotation ``hint`` (``_BadValueError`` if it cannot be)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        return _dataclass(hint, value, path)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        options = [a for a in args if a is not type(None)]
+        if len(options) != 1:
+            raise TypeError(f"from_dict cannot fill {hint!r} ({path})")
+        return _value(options[0], value, path)
+    if hint is tuple or origin in (tuple, list):
+        return _sequence(origin or tuple, args, value, path)
+    if origin is dict:
+        return _mapping(args[1], value, path)
+    if hint in _SCALARS:
+        return _SCALARS[hint](value, path)
+    if hint is Any:
+        return value
+    raise TypeError(f"from_dict cannot fill {hint!r} ({path})")
+
+
+def _sequence(kind: type, args: tuple, value, path: str):
+    if not isinstance(value, (list, tuple)):
+        raise _BadValueError(path, f"expected a list, got {_show(value)}")
+    if kind is list or not args or args[-1] is Ellipsis:  # list[X], tuple[X, ...], bare tuple
+        args = (args[0] if args else float,) * len(value)
+    elif len(value) != len(args):
+        items = "numbers" if set(args) == {float} else "items"
+        raise _BadValueError(path, f"expected {len(args)} {items}, got {_show(value)}")
+    return kind(_value(a, v, f"{path}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+
+
+def _mapping(hint, value, path: str) -> dict:
+    if not isinstance(value, dict):
+        raise _BadValueError(path, f"expected a mapping, got {_show(value)}")
+    for key in value:
+        if not isinstance(key, str):
+            raise _BadValueError(path, f"keys must be strings, got {key!r}")
+    return {key: _value(hint, v, f"{path}.{key}") for key, v in value.items()}
+
+
+def _bool(value, path: str) -> bool:
+    if not isinstance(value, bool):
+        raise _BadValueError(path, f"expected true or false, got {_show(value)}")
+    return value
+
+
+def _int(value, path: str) -> int:
+    integral = isinstance(value, numbers.Real) and float(value).is_integer()
+    if isinstance(value, bool) or not integral:
+        raise _BadValueError(path, f"expected an integer, got {_show(value)}")
+    return int(value)
+
+
+def _float(value, path: str) -> float:
+    try:
+        number = float(value)  # YAML reads 1e-6 (no dot) as a string: float() takes it
+    except (TypeError, ValueError):
+        number = None
+    if number is None or isinstance(value, bool):
+        raise _BadValueError(path, f"expected a number, got {_show(value)}")
+    if not math.isfinite(number):
+        raise _BadValueError(path, f"expected a finite number, got {_show(value)}")
+    return number
+
+
+def _str(value, path: str) -> str:
+    if not isinstance(value, str):
+        raise _BadValueError(path, f"expected a string, got {_show(value)}")
+    return value
+
+
+_SCALARS = {bool: _bool, int: _int, float: _float, str: _str}
 
 
 def load_pattern_params(path: str | Path | None = None) -> PatternParams:

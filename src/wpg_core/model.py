@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .config import ParamsError, from_dict
 from .joints import JOINT_NAMES
 from .paths import PARAMS_DIR
 
@@ -37,8 +38,45 @@ BASE_FRAME = "base"
 FRAME_NAMES = ("r_sole", "l_sole", "head")
 
 
-class ModelError(ValueError):
+class ModelError(ParamsError):
     """A model parameter file that cannot describe a robot."""
+
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class BodyEntry:
+    """One item of nao.yaml's ``bodies``, as written (degrees, inertia as printed)."""
+
+    id: int
+    mother: int
+    name: str
+    joint: str | None
+    mass: float
+    axis: Vec3
+    position: Vec3
+    com: Vec3
+    end_point: Vec3
+    inertia: tuple[Vec3, Vec3, Vec3]
+    limits_deg: tuple[float, float]
+    velocity_limit: float
+
+
+@dataclass(frozen=True)
+class FrameEntry:
+    """One of nao.yaml's ``frames``: a point of a body."""
+
+    body: int
+    placement: Vec3
+
+
+@dataclass(frozen=True)
+class FsrEntry:
+    """nao.yaml's ``fsr``: the (x, y) of each foot's force sensors in its sole frame."""
+
+    left: tuple[tuple[float, float], ...]
+    right: tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -76,8 +114,21 @@ class SoleRectangle:
             y_min, y_max = -self.outer, self.inner
         else:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-        return np.array([[-self.back, y_min], [self.front, y_min],
-                         [self.front, y_max], [-self.back, y_max]])
+        return np.array(
+            [[-self.back, y_min], [self.front, y_min], [self.front, y_max], [-self.back, y_max]]
+        )
+
+
+@dataclass(frozen=True)
+class NaoFile:
+    """``params/nao.yaml`` as written, read by :func:`wpg_core.config.from_dict`."""
+
+    gravity: float
+    bodies: tuple[BodyEntry, ...]
+    frames: dict[str, FrameEntry]
+    sole: SoleRectangle
+    fsr: FsrEntry
+    couple_hip_yaw_pitch: bool
 
 
 @dataclass(frozen=True)
@@ -93,49 +144,47 @@ class NaoParams:
     source: Path
 
 
-def _vec(values, n: int, what: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise ModelError(f"{what}: expected {n} finite numbers, got {values!r}")
-    return arr
-
-
 def load_params(path: str | Path | None = None) -> NaoParams:
     """Read and check a model YAML (default ``params/nao.yaml``)."""
     path = Path(path) if path is not None else DEFAULT_MODEL_PARAMS
     with open(path, encoding="utf-8") as f:
-        raw = yaml.safe_load(f)
+        raw = from_dict(NaoFile, yaml.safe_load(f), path.name, ModelError)
     bodies = []
-    for b in raw["bodies"]:
-        where = f"{path.name}: body {b.get('id')}"
-        inertia = np.asarray(b["inertia"], dtype=float)
-        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-            raise ModelError(f"{where}: inertia must be a finite 3x3 matrix")
+    for b in raw.bodies:
+        where = f"{path.name}: body {b.id}"
         # Appendix E prints some tensors slightly asymmetric (base, elbow roll); a physical
         # inertia tensor is symmetric, so keep its symmetric part.
+        inertia = np.asarray(b.inertia, dtype=float)
         inertia = 0.5 * (inertia + inertia.T)
         if np.any(np.linalg.eigvalsh(inertia) <= 0.0):
             raise ModelError(f"{where}: inertia is not positive definite")
-        lo, hi = np.deg2rad(_vec(b["limits_deg"], 2, f"{where} limits_deg"))
-        if b["joint"] is not None and not lo < hi:
+        lo, hi = np.deg2rad(np.asarray(b.limits_deg, dtype=float))
+        if b.joint is not None and not lo < hi:
             raise ModelError(f"{where}: limits_deg must be [lower, upper] with lower < upper")
-        axis = _vec(b["axis"], 3, f"{where} axis")
-        if b["joint"] is not None:
+        axis = np.asarray(b.axis, dtype=float)
+        if b.joint is not None:
             norm = np.linalg.norm(axis)
             if not abs(norm - 1.0) < 1e-5:
                 raise ModelError(f"{where}: axis must be a unit vector (|a| = {norm})")
             axis = axis / norm
-        mass = float(b["mass"])
-        if not mass > 0.0:
+        if not b.mass > 0.0:
             raise ModelError(f"{where}: mass must be positive")
-        bodies.append(BodyParams(
-            id=int(b["id"]), mother=int(b["mother"]), name=str(b["name"]),
-            joint=b["joint"], mass=mass, axis=axis,
-            position=_vec(b["position"], 3, f"{where} position"),
-            com=_vec(b["com"], 3, f"{where} com"),
-            end_point=_vec(b["end_point"], 3, f"{where} end_point"),
-            inertia=inertia, limits=(float(lo), float(hi)),
-            velocity_limit=float(b["velocity_limit"])))
+        bodies.append(
+            BodyParams(
+                id=b.id,
+                mother=b.mother,
+                name=b.name,
+                joint=b.joint,
+                mass=b.mass,
+                axis=axis,
+                position=np.asarray(b.position, dtype=float),
+                com=np.asarray(b.com, dtype=float),
+                end_point=np.asarray(b.end_point, dtype=float),
+                inertia=inertia,
+                limits=(float(lo), float(hi)),
+                velocity_limit=b.velocity_limit,
+            )
+        )
     ids = [b.id for b in bodies]
     if ids != list(range(1, len(bodies) + 1)):
         raise ModelError(f"{path.name}: body ids must be 1..N in order, got {ids}")
@@ -145,16 +194,26 @@ def load_params(path: str | Path | None = None) -> NaoParams:
     joints = tuple(b.joint for b in bodies[1:])
     if joints != JOINT_NAMES:
         raise ModelError(f"{path.name}: joints must be, in order, {' '.join(JOINT_NAMES)}")
-    frames = {name: (int(f["body"]), _vec(f["placement"], 3, f"frame {name}"))
-              for name, f in raw["frames"].items()}
-    missing = set(FRAME_NAMES) - set(frames)
+    missing = set(FRAME_NAMES) - set(raw.frames)
     if missing:
         raise ModelError(f"{path.name}: frames {sorted(missing)} are missing")
-    fsr = {side: np.asarray(raw["fsr"][side], dtype=float) for side in ("left", "right")}
+    for name, frame in raw.frames.items():
+        if not 1 <= frame.body <= len(bodies):
+            raise ModelError(f"{path.name}: frame {name} is on body {frame.body}, which is not one")
     return NaoParams(
-        bodies=tuple(bodies), frames=frames, sole=SoleRectangle(**raw["sole"]), fsr=fsr,
-        gravity=float(raw["gravity"]), couple_hip_yaw_pitch=bool(raw["couple_hip_yaw_pitch"]),
-        source=path)
+        bodies=tuple(bodies),
+        frames={
+            name: (f.body, np.asarray(f.placement, dtype=float)) for name, f in raw.frames.items()
+        },
+        sole=raw.sole,
+        fsr={
+            "left": np.asarray(raw.fsr.left, dtype=float),
+            "right": np.asarray(raw.fsr.right, dtype=float),
+        },
+        gravity=raw.gravity,
+        couple_hip_yaw_pitch=raw.couple_hip_yaw_pitch,
+        source=path,
+    )
 
 
 def _revolute(axis: np.ndarray) -> pin.JointModel:
@@ -177,18 +236,30 @@ def build_model(params: NaoParams) -> pin.Model:
             jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), ROOT_JOINT)
         else:
             jid = model.addJoint(
-                joint_of_body[b.mother], _revolute(b.axis),
-                pin.SE3(np.eye(3), b.position), b.joint,
-                np.array([np.inf]), np.array([b.velocity_limit]),
-                np.array([b.limits[0]]), np.array([b.limits[1]]))
+                joint_of_body[b.mother],
+                _revolute(b.axis),
+                pin.SE3(np.eye(3), b.position),
+                b.joint,
+                np.array([np.inf]),
+                np.array([b.velocity_limit]),
+                np.array([b.limits[0]]),
+                np.array([b.limits[1]]),
+            )
         joint_of_body[b.id] = jid
         joint_frame = model.addJointFrame(jid, frame_of_body.get(b.mother, 0))
         model.appendBodyToJoint(jid, pin.Inertia(b.mass, b.com, b.inertia), pin.SE3.Identity())
         name = BASE_FRAME if b.joint is None else b.name
         frame_of_body[b.id] = model.addBodyFrame(name, jid, pin.SE3.Identity(), joint_frame)
     for name, (body, placement) in params.frames.items():
-        model.addFrame(pin.Frame(name, joint_of_body[body], frame_of_body[body],
-                                 pin.SE3(np.eye(3), placement), pin.FrameType.OP_FRAME))
+        model.addFrame(
+            pin.Frame(
+                name,
+                joint_of_body[body],
+                frame_of_body[body],
+                pin.SE3(np.eye(3), placement),
+                pin.FrameType.OP_FRAME,
+            )
+        )
     # Free-flyer: unbounded translation, unit quaternion components within [-1, 1].
     model.lowerPositionLimit[:7] = [-np.inf] * 3 + [-1.0] * 4
     model.upperPositionLimit[:7] = [np.inf] * 3 + [1.0] * 4
@@ -255,14 +326,18 @@ class NaoModel:
 
     def summary(self) -> str:
         """Human-readable table of the model."""
-        lines = [f"NAO model from {self.params.source}",
-                 f"  bodies: {len(self.params.bodies)}  joints: {self.n_joints}  "
-                 f"nq: {self.model.nq}  nv: {self.model.nv}  total mass: {self.total_mass:.5f} kg",
-                 f"  {'joint':<16}{'axis':<26}{'lower':>8}{'upper':>8}  deg   vmax rad/s"]
+        lines = [
+            f"NAO model from {self.params.source}",
+            f"  bodies: {len(self.params.bodies)}  joints: {self.n_joints}  "
+            f"nq: {self.model.nq}  nv: {self.model.nv}  total mass: {self.total_mass:.5f} kg",
+            f"  {'joint':<16}{'axis':<26}{'lower':>8}{'upper':>8}  deg   vmax rad/s",
+        ]
         for b in self.params.bodies[1:]:
             axis = "(" + ", ".join(f"{a:+.3f}" for a in b.axis) + ")"
             lo, hi = np.rad2deg(b.limits)
             lines.append(f"  {b.joint:<16}{axis:<26}{lo:8.1f}{hi:8.1f}  {b.velocity_limit:10.2f}")
-        lines.append(f"  frames: {', '.join(FRAME_NAMES)}; hip yaw-pitch coupled: "
-                     f"{self.couple_hip_yaw_pitch}")
+        lines.append(
+            f"  frames: {', '.join(FRAME_NAMES)}; hip yaw-pitch coupled: "
+            f"{self.couple_hip_yaw_pitch}"
+        )
         return "\n".join(lines)

@@ -8,14 +8,81 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from wpg_core.config import ParamsError, from_dict
 from wpg_core.joints import JOINT_NAMES
 from wpg_core.paths import PARAMS_DIR
 
 DEFAULT_PHYSICS_PARAMS = PARAMS_DIR / "physics.yaml"
 
 
-class PhysicsParamsError(ValueError):
+class PhysicsParamsError(ParamsError):
     """A physics parameter file that cannot describe a simulation."""
+
+
+@dataclass(frozen=True)
+class Motor:
+    """One of physics.yaml's ``motors``: stall torque (Nm) and rotor inertia (kg m^2)."""
+
+    stall_torque: float
+    rotor_inertia: float
+
+
+@dataclass(frozen=True)
+class ServoGroup:
+    """One of physics.yaml's ``servo_groups``: joints sharing a motor, reduction and gains."""
+
+    joints: tuple[str, ...]
+    motor: str
+    reduction: float
+    kp: float
+    kv: float
+
+
+@dataclass(frozen=True)
+class Contact:
+    """physics.yaml's ``contact``."""
+
+    solref: tuple[float, ...]
+    solimp: tuple[float, ...]
+    margin: float
+    body_floor: bool
+
+
+@dataclass(frozen=True)
+class Floor:
+    """physics.yaml's ``floor``."""
+
+    friction: float
+
+
+@dataclass(frozen=True)
+class Fall:
+    """physics.yaml's ``fall``: when the robot counts as fallen."""
+
+    base_height: float
+    tilt_deg: float
+
+
+@dataclass(frozen=True)
+class PhysicsFile:
+    """``params/physics.yaml`` as written, read by :func:`wpg_core.config.from_dict`."""
+
+    timestep: float
+    integrator: str
+    cone: str
+    solver_iterations: int
+    floor: Floor
+    contact: Contact
+    sole_thickness: float
+    motors: dict[str, Motor]
+    servo_groups: dict[str, ServoGroup]
+    interpolate_targets: bool
+    velocity_feedforward: bool
+    joint_damping: float
+    imu_position: tuple[float, float, float]
+    fall: Fall
+    settle_time: float
+    contact_threshold: float
 
 
 @dataclass(frozen=True)
@@ -43,22 +110,21 @@ class PhysicsParams:
     margin: float
     body_floor: bool
     sole_thickness: float
-    servos: dict[str, Servo]          # joint name -> servo
+    servos: dict[str, Servo]  # joint name -> servo
     joint_damping: float
-    interpolate: bool                 # ramp the servo setpoints over each period
-    velocity_feedforward: bool        # PD on the tracking error (see sim.NaoSim.step)
+    interpolate: bool  # ramp the servo setpoints over each period
+    velocity_feedforward: bool  # PD on the tracking error (see sim.NaoSim.step)
     imu_position: np.ndarray
     fall_base_height: float
-    fall_tilt: float                  # rad
+    fall_tilt: float  # rad
     settle_time: float
     contact_threshold: float
     source: Path
 
 
-def _positive(raw, key, where) -> float:
-    value = float(raw[key])
-    if not value > 0.0 or not np.isfinite(value):
-        raise PhysicsParamsError(f"{where}: {key} must be a positive number, got {raw[key]!r}")
+def _positive(value: float, key: str, where: str) -> float:
+    if not value > 0.0:
+        raise PhysicsParamsError(f"{where}: {key} must be a positive number, got {value!r}")
     return value
 
 
@@ -66,50 +132,58 @@ def load_physics_params(path: str | Path | None = None) -> PhysicsParams:
     """Read and check ``params/physics.yaml`` (or ``path``)."""
     path = Path(path) if path is not None else DEFAULT_PHYSICS_PARAMS
     with open(path, encoding="utf-8") as f:
-        raw = yaml.safe_load(f)
+        raw = from_dict(PhysicsFile, yaml.safe_load(f), path.name, PhysicsParamsError)
     where = path.name
-    if raw.get("integrator") not in ("Euler", "implicit", "implicitfast", "RK4"):
+    if raw.integrator not in ("Euler", "implicit", "implicitfast", "RK4"):
         raise PhysicsParamsError(f"{where}: integrator must be Euler|implicit|implicitfast|RK4")
-    motors = raw["motors"]
     servos: dict[str, Servo] = {}
-    for group, g in raw["servo_groups"].items():
+    for group, g in raw.servo_groups.items():
         gw = f"{where}: servo group {group}"
-        if g["motor"] not in motors:
-            raise PhysicsParamsError(f"{gw}: unknown motor {g['motor']!r}")
-        motor = motors[g["motor"]]
-        ratio = _positive(g, "reduction", gw)
-        torque = _positive(motor, "stall_torque", gw) * ratio
-        armature = float(motor["rotor_inertia"]) * ratio ** 2
-        for joint in g["joints"]:
+        if g.motor not in raw.motors:
+            raise PhysicsParamsError(f"{gw}: unknown motor {g.motor!r}")
+        motor = raw.motors[g.motor]
+        ratio = _positive(g.reduction, "reduction", gw)
+        torque = _positive(motor.stall_torque, "stall_torque", gw) * ratio
+        armature = motor.rotor_inertia * ratio**2
+        for joint in g.joints:
             if joint not in JOINT_NAMES:
                 raise PhysicsParamsError(f"{gw}: unknown joint {joint!r}")
             if joint in servos:
                 raise PhysicsParamsError(f"{gw}: joint {joint} is in two groups")
-            servos[joint] = Servo(kp=_positive(g, "kp", gw), kv=float(g["kv"]), torque=torque,
-                                  armature=armature, group=group)
+            servos[joint] = Servo(
+                kp=_positive(g.kp, "kp", gw), kv=g.kv, torque=torque, armature=armature, group=group
+            )
     missing = [j for j in JOINT_NAMES if j not in servos]
     if missing:
         raise PhysicsParamsError(f"{where}: no servo group for {', '.join(missing)}")
-    contact = raw["contact"]
-    timestep = _positive(raw, "timestep", where)
-    solref = tuple(float(v) for v in contact["solref"])
+    timestep = _positive(raw.timestep, "timestep", where)
+    solref = raw.contact.solref
+    if not solref:
+        raise PhysicsParamsError(f"{where}: contact.solref needs [time constant, damping ratio]")
     if solref[0] < 2.0 * timestep:
-        raise PhysicsParamsError(f"{where}: contact solref time constant {solref[0]} s must be "
-                                 f">= 2 timesteps ({2 * timestep} s)")
-    imu = np.asarray(raw["imu_position"], dtype=float)
-    if imu.shape != (3,):
-        raise PhysicsParamsError(f"{where}: imu_position must be 3 numbers")
+        raise PhysicsParamsError(
+            f"{where}: contact solref time constant {solref[0]} s must be "
+            f">= 2 timesteps ({2 * timestep} s)"
+        )
     return PhysicsParams(
-        timestep=timestep, integrator=str(raw["integrator"]), cone=str(raw["cone"]),
-        solver_iterations=int(raw["solver_iterations"]),
-        friction=_positive(raw["floor"], "friction", where), solref=solref,
-        solimp=tuple(float(v) for v in contact["solimp"]), margin=float(contact["margin"]),
-        body_floor=bool(contact["body_floor"]),
-        sole_thickness=_positive(raw, "sole_thickness", where), servos=servos,
-        joint_damping=float(raw["joint_damping"]), imu_position=imu,
-        interpolate=bool(raw["interpolate_targets"]),
-        velocity_feedforward=bool(raw["velocity_feedforward"]),
-        fall_base_height=float(raw["fall"]["base_height"]),
-        fall_tilt=float(np.deg2rad(raw["fall"]["tilt_deg"])),
-        settle_time=float(raw["settle_time"]), contact_threshold=float(raw["contact_threshold"]),
-        source=path)
+        timestep=timestep,
+        integrator=raw.integrator,
+        cone=raw.cone,
+        solver_iterations=raw.solver_iterations,
+        friction=_positive(raw.floor.friction, "friction", where),
+        solref=solref,
+        solimp=raw.contact.solimp,
+        margin=raw.contact.margin,
+        body_floor=raw.contact.body_floor,
+        sole_thickness=_positive(raw.sole_thickness, "sole_thickness", where),
+        servos=servos,
+        joint_damping=raw.joint_damping,
+        imu_position=np.asarray(raw.imu_position, dtype=float),
+        interpolate=raw.interpolate_targets,
+        velocity_feedforward=raw.velocity_feedforward,
+        fall_base_height=raw.fall.base_height,
+        fall_tilt=float(np.deg2rad(raw.fall.tilt_deg)),
+        settle_time=raw.settle_time,
+        contact_threshold=raw.contact_threshold,
+        source=path,
+    )
