@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from wpg_ros.cli import demo, generate, model, node, plan, simulate
+from wpg_ros.cli import bag, demo, generate, model, node, plan, simulate
 from wpg_ros.cli.errors import CliError
 
 #: one module per command, each with ``add_parser(subparsers)``
-COMMANDS = (model, generate, simulate, demo, node, plan)
+COMMANDS = (model, generate, simulate, demo, node, plan, bag)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -30,12 +30,14 @@ import dataclasses
 import functools
 import os
 import re
+import struct
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+from mcap.exceptions import McapError as McapReadError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
@@ -558,10 +560,16 @@ def recover(src: str | os.PathLike, dst: str | os.PathLike) -> Recovery:
                             raise McapError(f"message on unknown channel {record.channel_id}")
                         w._add(ch, record.data, record.log_time, record.publish_time)
                         kept[ch.topic] += 1
-            except McapError as exc:
+            except (
+                McapReadError,
+                McapError,
+                struct.error,
+                ValueError,
+                EOFError,
+                IndexError,
+            ) as exc:
+                # a truncated (EndOfFile) or corrupt record: keep what came before it
                 stopped = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-            except (ValueError, EOFError, OSError, IndexError) as exc:  # a corrupt record
-                stopped = f"{type(exc).__name__}: {exc}"
         path = w.close()
     except BaseException:
         w.abort()
