@@ -41,9 +41,8 @@ class PlannerState:
         """Where a new plan would start: a :class:`Cut` (``lead`` extra samples of margin, e.g.
         for a slow search), or None if it must wait (the walk's last single support began)."""
         if self._idle(frontier):
-            return Cut(
-                dict(self.stance), None, [], frontier + self.margin + lead, None, self.plan_id
-            )
+            start = frontier + self.margin + lead
+            return Cut(dict(self.stance), None, [], start, None, self.plan_id, dict(self.stance))
         assert self.plan is not None and self.start is not None  # not idle: walking
         for n, boundary in enumerate(self.boundaries, start=1):  # keep steps 1..n: p_0 .. p_n
             if boundary >= frontier + self.margin + lead:
@@ -56,6 +55,7 @@ class PlannerState:
                     self.start,
                     boundary,
                     self.plan_id,
+                    dict(self.plan.initial),
                 )
         return None
 
@@ -67,28 +67,33 @@ class PlannerState:
             return self._idle(frontier) and cut.start >= frontier + self.margin
         return cut.boundary >= frontier + self.margin
 
-    def commit(self, cut: Cut, steps):
-        """The plan of ``cut`` + ``steps`` (validated): ``(plan, start)`` to publish, or
-        ``"at_goal"`` when standing and there is nothing to walk."""
+    def build(self, cut: Cut, steps) -> NewPlan | None:
+        """The plan of ``cut`` + ``steps``, validated, with its timing; None when standing with
+        nothing to walk. Reads only ``cut``: safe in a worker thread."""
         if cut.boundary is None and not steps:
-            return "at_goal"
-        if cut.boundary is None:
-            initial = dict(self.stance)
-        else:
-            assert self.plan is not None  # a cut at a boundary is of the plan walked
-            initial = dict(self.plan.initial)
-        plan = FootstepPlan(initial=initial, steps=list(cut.kept) + list(steps))
+            return None
+        plan = FootstepPlan(initial=dict(cut.initial), steps=list(cut.kept) + list(steps))
         validate_plan(plan, self.nao, self.pattern.com_height)
         tl = build_timeline(plan, self.pattern.timing, self.pattern.sample_time)
-        self.plan, self.start = plan, cut.start
-        self.end = cut.start + tl.n_samples
-        self.boundaries = [
-            cut.start + int(round(seg.t1 / self.pattern.sample_time))
-            for seg in tl.segments
-            if seg.kind == "single"
-        ]
+        T = self.pattern.sample_time
+        ends = tuple(int(round(seg.t1 / T)) for seg in tl.segments if seg.kind == "single")
+        return NewPlan(plan, tl.n_samples, ends)
+
+    def adopt(self, new: NewPlan, start: int) -> None:
+        """``new`` is the plan being executed from sample ``start`` on."""
+        self.plan, self.start = new.plan, start
+        self.end = start + new.n_samples
+        self.boundaries = [start + b for b in new.boundaries]
         self.plan_id += 1
-        return plan, cut.start
+
+    def commit(self, cut: Cut, steps):
+        """:meth:`build` and :meth:`adopt` at the cut's start: ``(plan, start)`` to publish, or
+        ``"at_goal"`` when standing and there is nothing to walk."""
+        new = self.build(cut, steps)
+        if new is None:
+            return "at_goal"
+        self.adopt(new, cut.start)
+        return new.plan, cut.start
 
     def boundary_of_step(self, n: int) -> int | None:
         """Sample at the end of the single support of step n (1-based) of the plan."""
@@ -98,7 +103,8 @@ class PlannerState:
 @dataclass(frozen=True)
 class Cut:
     """Where a new plan starts: the stance there, the foot to move first (None: free), the
-    walked steps kept, the plan's start sample, the boundary sample (None: from standing)."""
+    walked steps kept, the plan's start sample, the boundary sample (None: from standing), the
+    plan it cuts (its id) and the initial stance of the new plan."""
 
     stance: dict
     first: str | None
@@ -106,6 +112,16 @@ class Cut:
     start: int
     boundary: int | None
     plan_id: int
+    initial: dict
+
+
+@dataclass(frozen=True)
+class NewPlan:
+    """A validated plan and its timing from its start: samples, ends of its single supports."""
+
+    plan: FootstepPlan
+    n_samples: int
+    boundaries: tuple[int, ...]
 
 
 @dataclass
@@ -230,8 +246,10 @@ class Replanner:
             self._pending = req
             return
         self._pending = None
-        if req.slow:
-            future = self._worker.submit(req.make, cut.stance, cut.first)
+        if req.slow:  # the search and the plan's validation, off the executor's thread
+            future = self._worker.submit(
+                lambda: self.state.build(cut, req.make(cut.stance, cut.first))
+            )
             self._inflight = (req, cut, future)
             future.add_done_callback(lambda _: self.wake())
             self.report("OK", f"{req.label}: planning")
@@ -248,7 +266,7 @@ class Replanner:
         req, cut, future = self._inflight
         self._inflight = None
         try:
-            steps = future.result()
+            new = future.result()
         except (FootstepError, ValueError) as exc:
             self.report("ERROR", f"{req.label} refused: {exc}")
             return
@@ -260,7 +278,8 @@ class Replanner:
                 and later.boundary is None
                 and later.plan_id == cut.plan_id
             ):
-                self._commit(req, later, steps)  # still standing: same stance, later start
+                # still standing: the same plan from a later start, however long the search took
+                self._adopt(req, later, new)
                 return
             # the search outlasted its boundary: again from a later one
             self.report(
@@ -271,7 +290,14 @@ class Replanner:
             self._pending = req
             self._try(req)
             return
-        self._commit(req, cut, steps)
+        self._adopt(req, cut, new)
+
+    def _adopt(self, req: PlanRequest, cut: Cut, new: NewPlan | None) -> None:
+        if new is None:
+            self.report("OK", f"{req.label}: standing still")
+            return
+        self.state.adopt(new, cut.start)
+        self._published(req, cut, new.plan, cut.start)
 
     def _commit(self, req: PlanRequest, cut: Cut, steps) -> None:
         try:
@@ -287,6 +313,9 @@ class Replanner:
             self.report("OK", f"{req.label}: standing still")
             return
         plan, start = out
+        self._published(req, cut, plan, start)
+
+    def _published(self, req: PlanRequest, cut: Cut, plan: FootstepPlan, start: int) -> None:
         if req.velocity:
             self._velocity_fresh = len(cut.kept)
         self.publish(plan, start)

@@ -17,7 +17,7 @@ uninitialised, and its buffer may be longer than the message), and every reader 
 ``serialize_message``.
 
 Types: builtin_interfaces/Time inside std_msgs/Header, geometry_msgs/PointStamped,
-geometry_msgs/PoseStamped, sensor_msgs/JointState, rosgraph_msgs/Clock,
+geometry_msgs/PoseStamped, geometry_msgs/PoseArray, sensor_msgs/JointState, rosgraph_msgs/Clock,
 trajectory_msgs/MultiDOFJointTrajectory (the task stack: one point, no velocities).
 """
 
@@ -116,6 +116,17 @@ def pose_stamped(stamp_ns: int, frame_id: str, xyz, quat_xyzw) -> bytes:
     w = _Writer()
     w.header(stamp_ns, frame_id)
     w.f64(np.concatenate([np.reshape(xyz, 3), np.reshape(quat_xyzw, 4)]))
+    return w.bytes()
+
+
+def pose_array(stamp_ns: int, frame_id: str, poses) -> bytes:
+    """geometry_msgs/PoseArray: ``poses`` (n, 7) rows (x, y, z, qx, qy, qz, qw)."""
+    rows = np.asarray(poses, dtype=float).reshape(-1, 7)
+    w = _Writer()
+    w.header(stamp_ns, frame_id)
+    w.u32(len(rows))
+    if len(rows):
+        w.f64(rows)
     return w.bytes()
 
 
@@ -264,6 +275,13 @@ def pose_stamped_from(data: Buffer) -> tuple[int, str, np.ndarray]:
     r = _Reader(data, "PoseStamped")
     stamp, frame = r.header()
     return stamp, frame, r.f64(7)
+
+
+def pose_array_from(data: Buffer) -> tuple[int, str, np.ndarray]:
+    """(stamp ns, frame_id, poses (n, 7): x, y, z, qx, qy, qz, qw) of a geometry_msgs/PoseArray."""
+    r = _Reader(data, "PoseArray")
+    stamp, frame = r.header()
+    return stamp, frame, r.f64(7 * r.count(56)).reshape(-1, 7)
 
 
 def joint_state_from(

@@ -190,17 +190,47 @@ def configuration(joints_msg, base_msg) -> np.ndarray:
 # --------------------------------------------------------------------------- footstep plans
 
 
+def _footstep_rows(plan: FootstepPlan) -> list[Footstep]:
+    first = plan.first_support
+    return [plan.initial[first], plan.initial[other(first)], *plan.steps]
+
+
 def footsteps_msg(plan: FootstepPlan, start: int, t_ns: int) -> PoseArray:
     """/wpg/footsteps of ``plan`` starting at sample ``start``: [stance sole that does not move
     first, stance sole that moves first, step 1, step 2, ...]."""
-    first = plan.first_support
-    rows = [plan.initial[first], plan.initial[other(first)], *plan.steps]
-    return pose_array_from_soles([(f.x, f.y, f.theta) for f in rows], stamp_of(start, t_ns))
+    rows = [(f.x, f.y, f.theta) for f in _footstep_rows(plan)]
+    return pose_array_from_soles(rows, stamp_of(start, t_ns))
 
 
-def plan_from_footsteps(msg: PoseArray) -> FootstepPlan:
-    """FootstepPlan of a /wpg/footsteps PoseArray [support sole, moving sole, step 1, ...]."""
-    soles = soles_from_pose_array(msg)
+def footsteps_cdr(plan: FootstepPlan, start: int, t_ns: int) -> bytes:
+    """:func:`footsteps_msg` serialized (CDR bytes: a long plan in ~1 ms, not ~70)."""
+    rows = [
+        (f.x, f.y, 0.0, 0.0, 0.0, math.sin(0.5 * f.theta), math.cos(0.5 * f.theta))
+        for f in _footstep_rows(plan)
+    ]  # as yaw_quaternion
+    return cdr.pose_array(int(start) * t_ns, FRAME_WORLD, np.array(rows).reshape(-1, 7))
+
+
+def _soles_from_cdr(data) -> np.ndarray:
+    """(n, 3) rows (x, y, theta) of a PoseArray's CDR bytes (as soles_from_pose_array)."""
+    try:
+        poses = cdr.pose_array_from(data)[2]
+    except cdr.CdrError as exc:
+        raise PipelineError(str(exc)) from None
+    out = np.zeros((len(poses), 3))
+    for i, (x, y, _z, qx, qy, qz, qw) in enumerate(poses.tolist()):
+        if not all(math.isfinite(v) for v in (x, y, qx, qy, qz, qw)):
+            raise PipelineError(f"PoseArray.poses[{i}]: not finite")
+        if qx * qx + qy * qy + qz * qz + qw * qw < 1e-18:
+            raise PipelineError(f"PoseArray.poses[{i}]: orientation is a zero quaternion")
+        out[i] = x, y, math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return out
+
+
+def plan_from_footsteps(msg: PoseArray | bytes) -> FootstepPlan:
+    """FootstepPlan of a /wpg/footsteps PoseArray [support sole, moving sole, step 1, ...] or of
+    its CDR bytes (``raw=True`` subscriptions)."""
+    soles = _soles_from_cdr(msg) if isinstance(msg, RAW) else soles_from_pose_array(msg)
     if len(soles) < 3:
         raise FootstepError(
             f"/wpg/footsteps needs the two stance soles and at least one step, "

@@ -45,7 +45,7 @@ from wpg_msgs_py.convert import (
     twist_from_msg,
     xytheta_from_pose,
 )
-from wpg_msgs_py.pipeline import footsteps_msg, sample_index
+from wpg_msgs_py.pipeline import footsteps_cdr, sample_index
 from wpg_msgs_py.topics import (
     CMD_VEL,
     FOOTSTEP_GOALS,
@@ -79,7 +79,7 @@ class FootstepPlannerNode(WpgNode):
             self.cmd_vel_steps,
             report=self.diagnostics.update,
             wake=search_done.trigger,
-            publish=lambda plan, start: self.pub.publish(footsteps_msg(plan, start, self.t_ns)),
+            publish=lambda plan, start: self.pub.publish(footsteps_cdr(plan, start, self.t_ns)),
         )
         self.obstacles: list = []
         self.landmark = None

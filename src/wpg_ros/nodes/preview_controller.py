@@ -91,7 +91,7 @@ class PreviewControllerNode(WpgNode):
         # the stamp of /joint_states
         self.subscription(JOINT_STATES, self._on_tick, raw=True)
         self.subscription(ZMP_REAL_STAGE1, self._on_zmp_real1, raw=True)
-        self.subscription(FOOTSTEPS, self._on_footsteps)
+        self.subscription(FOOTSTEPS, self._on_footsteps, raw=True)  # a long plan parses in ms
         self.diagnostics.update(
             "OK", "waiting for the suite" if p["wait_for_graph"] else "waiting for /joint_states"
         )
@@ -189,7 +189,7 @@ class PreviewControllerNode(WpgNode):
     def _apply_plan(self, msg) -> None:
         try:
             plan = plan_from_footsteps(msg)
-            start = sample_index(msg.header.stamp, self.t_ns) - self.t0
+            start = sample_index(cdr.header_of(msg)[0], self.t_ns) - self.t0
             self.online.schedule.set_plan(plan, start, self.online.k1)
         except (ValueError, FootstepError, ScheduleError) as exc:
             self.diagnostics.update("ERROR", f"plan refused: {exc}")
