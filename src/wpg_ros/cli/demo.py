@@ -5,6 +5,11 @@ obstacle file, the backend) before starting anything, then runs the walk with th
 (:func:`wpg_ros.runtime.launch.run_suite`: start the processes, send the goal, wait until the
 robot stands still, record, stop every process) and prints the summary
 (:func:`wpg_ros.recording.summary.demo_text`).
+
+SIGINT (Ctrl-C) and SIGTERM stop it in any phase (:class:`wpg_ros.runtime.launch.LauncherSignals`):
+the recorder is stopped first and finishes run.mcap (a ``run.mcap.tmp`` left by a recorder that
+could not is recovered), every process is stopped, and the command prints ``wpg demo: stopped
+by SIGTERM during <phase>`` and exits 130 (SIGINT) or 143 (SIGTERM), without a traceback.
 """
 
 from __future__ import annotations
@@ -61,6 +66,30 @@ def start_posture() -> list[float]:
 
 
 def _cmd_demo(args) -> int:
+    from wpg_ros.runtime.launch import Interrupted, LauncherSignals
+
+    out = Path(args.out)
+    signals = LauncherSignals("checking the input")
+    with signals:  # kept until the end: a second signal cannot cut the report short
+        try:
+            return _run_demo(args, signals)
+        except Interrupted as stop:
+            bag = out / "run.mcap"
+            kept = ""
+            if bag.is_file() and stop.phase != "checking the input":  # (not a previous run's)
+                from wpg_ros.recording.mcap_io import check_file
+
+                check = check_file(bag)
+                kept = (
+                    f"; kept {bag} ({check.message_count} messages)"
+                    if check.ok
+                    else f"; {bag} is damaged: {'; '.join(check.problems)}"
+                )
+            print(f"wpg demo: {stop}{kept}", file=sys.stderr, flush=True)
+            return stop.exit_status
+
+
+def _run_demo(args, signals) -> int:
     from wpg_core.footsteps import FootstepError
     from wpg_ros.cli.errors import CliError
     from wpg_ros.recording.summary import demo_text
@@ -114,10 +143,12 @@ def _cmd_demo(args) -> int:
             timeout=args.timeout,
             plots=True,
             hal_params={"backend": args.backend, "initial_posture": start_posture()},
+            signals=signals,
         )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
         return 1
+    signals.phase = "printing the summary"
     print(demo_text(summary, out))
     return 0
 

@@ -18,6 +18,8 @@ Node graph (topics in docs/interfaces.md)::
 from __future__ import annotations
 
 import json
+import signal
+import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -45,6 +47,88 @@ RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
 
 class DemoError(RuntimeError):
     """A failed run (one line first)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """The launcher was stopped by a signal: ``signum``, ``phase`` (what it was doing)."""
+
+    def __init__(self, signum: int, phase: str):
+        super().__init__(f"stopped by {signal.Signals(signum).name} during {phase}")
+        self.signum, self.phase = int(signum), phase
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + self.signum  # 130 for SIGINT, 143 for SIGTERM
+
+
+class LauncherSignals:
+    """SIGINT and SIGTERM of the launcher process (a context manager, main thread only).
+
+    The first signal raises :class:`Interrupted` (where the launcher is, as Ctrl-C's
+    ``KeyboardInterrupt`` would) naming the signal and :attr:`phase`; the cleanup that follows
+    (stopping the recorder first, so that run.mcap is finished, then every other process) cannot
+    be cut short: later signals are only counted. ``phase`` is set by :func:`run_suite`
+    ("start-up", "walking", "stopping", "summary"; "plots" while the figures are drawn).
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, phase: str = "start-up"):
+        self.phase = phase
+        self.signum: int | None = None
+        self.repeated = 0
+        self._old: dict[int, object] = {}
+
+    def __enter__(self) -> LauncherSignals:
+        if threading.current_thread() is threading.main_thread():
+            for s in self.SIGNALS:
+                self._old[s] = signal.signal(s, self._on_signal)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, old in self._old.items():
+            signal.signal(s, old)  # type: ignore[arg-type]
+        self._old.clear()
+
+    def _phase_of(self, frame) -> str:
+        if self.phase == "summary":
+            while frame is not None:  # the figures are drawn inside the summary step
+                if frame.f_code.co_filename.endswith("recording/plots.py"):
+                    return "plots"
+                frame = frame.f_back
+        return self.phase
+
+    def _on_signal(self, signum, frame) -> None:
+        if self.signum is not None:
+            self.repeated += 1  # already stopping: let the cleanup finish
+            return
+        self.signum = signum
+        raise Interrupted(signum, self._phase_of(frame))
+
+
+def _finish_bag(mcap_path: Path, say) -> str:
+    """After a failed or interrupted recorder stop: a ``run.mcap.tmp`` left behind becomes
+    ``run.mcap`` of its whole messages (:func:`wpg_ros.recording.mcap_io.recover`). Returns a
+    one-line note ('' when nothing was to do)."""
+    from wpg_ros.recording.mcap_io import recover
+
+    tmp = mcap_path.with_name(mcap_path.name + ".tmp")
+    if not tmp.is_file():
+        return ""
+    try:
+        rec = recover(tmp, mcap_path)
+    except Exception as exc:
+        return f"{tmp} could not be recovered ({type(exc).__name__}: {exc}); it is kept"
+    tmp.unlink()
+    note = f"recovered {rec.message_count} whole messages from {tmp.name} into {mcap_path.name}" + (
+        f" (stopped at: {rec.stopped})" if rec.stopped else ""
+    )
+    say(f"wpg demo: {note}")
+    return note
 
 
 def realtime_overrides(params_file=None) -> dict[str, dict]:
@@ -216,6 +300,7 @@ def run_suite(
     expect_walk: bool = True,
     on_walking=None,
     on_walking_sample: int = 50,
+    signals: LauncherSignals | None = None,
 ) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
 
@@ -235,8 +320,10 @@ def run_suite(
     sent on /wpg/obstacles before the goal. ``cmd_vel``: (v_x, v_y, ω) instead of a goal, sent
     on /cmd_vel; ``cmd_vel_time`` s into the walk an all-zero twist stops it.
     ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
-    (fault and replanning tests).
-    Raises DemoError on a fault (after stopping every process; no summary written).
+    (fault and replanning tests). ``signals``: a :class:`LauncherSignals` whose ``phase`` this
+    run keeps up to date (``wpg demo``: SIGINT/SIGTERM raise :class:`Interrupted`).
+    Raises DemoError on a fault (after stopping every process; no summary written). Stopped by
+    a signal (:class:`Interrupted`), it stops the recorder first and keeps run.mcap.
     """
     import rclpy
     from rclpy.context import Context
@@ -264,6 +351,10 @@ def run_suite(
     from wpg_ros.runtime.env import ros_environment
     from wpg_ros.runtime.processes import ProcessError, ProcessGroup
 
+    def phase(name: str) -> None:
+        if signals is not None:
+            signals.phase = name
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     pattern = load_pattern_params(None)
@@ -271,6 +362,8 @@ def run_suite(
         landmark = pattern.landmark
     t_ns = period_ns(pattern)
     mcap_path = out / "run.mcap"
+    for stale in (mcap_path, mcap_path.with_name(mcap_path.name + ".tmp")):
+        stale.unlink(missing_ok=True)  # a previous run's: never summarised as this one's
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     topics = [t.name for t in TOPICS if t is not CLOCK_TOPIC] + list(RECORD_EXTRA)
     hal = {
@@ -280,108 +373,119 @@ def run_suite(
         **(hal_params or {}),
     }
     t_wall = time.monotonic()
-    with (
-        ros_environment() as env,
-        ProcessGroup(env, log_dir=out / "logs", sigint_timeout=5.0) as procs,
-    ):
-        names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
-        recorder = procs.start_node(
-            "wpg_ros.nodes.recorder",
-            name="wpg_recorder",
-            args=["--out", str(mcap_path), "--topics", *topics],
-            params={"use_sim_time": True},
-        )
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
-        mon = Monitor(ctx, t_ns, pattern)
-        try:
-            say(
-                f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
-                f"{env['ROS_DOMAIN_ID']}), waiting for the graph ..."
+    phase("start-up")
+    recorder_note = ""
+    try:
+        with (
+            ros_environment() as env,
+            ProcessGroup(env, log_dir=out / "logs", sigint_timeout=5.0) as procs,
+        ):
+            names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
+            recorder = procs.start_node(
+                "wpg_ros.nodes.recorder",
+                name="wpg_recorder",
+                args=["--out", str(mcap_path), "--topics", *topics],
+                params={"use_sim_time": True},
             )
-            procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
-            mon.wait_subscribers(LANDMARK, 2, procs, 30.0)  # head_tracker + recorder
-            mon.publish(LANDMARK, point_stamped(landmark, 0.0))
-            if obstacles:
-                mon.wait_subscribers(OBSTACLES, 2, procs, 30.0)  # planner + recorder
-                mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
-                procs.wait_for(
-                    lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
-                    30.0,
-                    "footstep_planner to take the obstacles",
-                    spin=mon.spin,
+            ctx = Context()
+            rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
+            mon = Monitor(ctx, t_ns, pattern)
+            try:
+                say(
+                    f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
+                    f"{env['ROS_DOMAIN_ID']}), waiting for the graph ..."
                 )
-            stop_at = None
-            if footsteps is not None:
-                topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
-            elif cmd_vel is not None:
-                topic, msg = CMD_VEL, twist_msg(*cmd_vel)
-                stop_at = int(round(cmd_vel_time / pattern.sample_time))
-            else:
-                topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
-            mon.wait_subscribers(topic, 2, procs, 30.0)  # planner + recorder
-            mon.publish(topic, msg)
-            say(f"wpg demo: sent {topic.name}; walking ...")
-            deadline = time.monotonic() + timeout
-            last_print = 0.0
-            window = None
-            while True:
-                procs.check()
-                mon.spin(0.02)
-                if fail_on_error and mon.errors:
-                    raise DemoError(mon.errors[0])
-                window = mon.plan_window() or window
-                if (
-                    stop_at is not None
-                    and window is not None
-                    and mon.last_command is not None
-                    and mon.last_command >= window[0] + stop_at
-                ):
-                    mon.publish(CMD_VEL, twist_msg())  # all zeros: stop in a still stance
-                    say("wpg demo: sent a zero /cmd_vel; stopping ...")
-                    stop_at = None
-                if (
-                    on_walking is not None
-                    and window is not None
-                    and mon.last_command is not None
-                    and mon.last_command >= window[0] + on_walking_sample
-                ):
-                    on_walking(procs, mon.last_command - window[0])
-                    on_walking = None
-                if window is not None and mon.last_command is not None:
-                    done = (
-                        mon.last_command >= window[1] + SETTLE_SAMPLES
-                        and mon.still()
-                        and stop_at is None
+                procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
+                mon.wait_subscribers(LANDMARK, 2, procs, 30.0)  # head_tracker + recorder
+                mon.publish(LANDMARK, point_stamped(landmark, 0.0))
+                if obstacles:
+                    mon.wait_subscribers(OBSTACLES, 2, procs, 30.0)  # planner + recorder
+                    mon.publish(OBSTACLES, obstacle_markers(obstacles, 0.0))
+                    procs.wait_for(
+                        lambda: f"{len(obstacles)} obstacles" in mon.planner_status,
+                        30.0,
+                        "footstep_planner to take the obstacles",
+                        spin=mon.spin,
                     )
-                    if time.monotonic() - last_print > 2.0:
-                        last_print = time.monotonic()
-                        k = mon.last_command - window[0]
-                        say(
-                            f"  sample {k}/{window[1] - window[0]} of the walk "
-                            f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)"
+                stop_at = None
+                if footsteps is not None:
+                    topic, msg = FOOTSTEP_GOALS, pose_array_from_soles(footsteps, 0.0)
+                elif cmd_vel is not None:
+                    topic, msg = CMD_VEL, twist_msg(*cmd_vel)
+                    stop_at = int(round(cmd_vel_time / pattern.sample_time))
+                else:
+                    topic, msg = GOAL_POSE, pose_stamped_from_xytheta(*goal, stamp=0.0)
+                mon.wait_subscribers(topic, 2, procs, 30.0)  # planner + recorder
+                mon.publish(topic, msg)
+                say(f"wpg demo: sent {topic.name}; walking ...")
+                phase("walking")
+                deadline = time.monotonic() + timeout
+                last_print = 0.0
+                window = None
+                while True:
+                    procs.check()
+                    mon.spin(0.02)
+                    if fail_on_error and mon.errors:
+                        raise DemoError(mon.errors[0])
+                    window = mon.plan_window() or window
+                    if (
+                        stop_at is not None
+                        and window is not None
+                        and mon.last_command is not None
+                        and mon.last_command >= window[0] + stop_at
+                    ):
+                        mon.publish(CMD_VEL, twist_msg())  # all zeros: stop in a still stance
+                        say("wpg demo: sent a zero /cmd_vel; stopping ...")
+                        stop_at = None
+                    if (
+                        on_walking is not None
+                        and window is not None
+                        and mon.last_command is not None
+                        and mon.last_command >= window[0] + on_walking_sample
+                    ):
+                        on_walking(procs, mon.last_command - window[0])
+                        on_walking = None
+                    if window is not None and mon.last_command is not None:
+                        done = (
+                            mon.last_command >= window[1] + SETTLE_SAMPLES
+                            and mon.still()
+                            and stop_at is None
                         )
-                    if done:
+                        if time.monotonic() - last_print > 2.0:
+                            last_print = time.monotonic()
+                            k = mon.last_command - window[0]
+                            say(
+                                f"  sample {k}/{window[1] - window[0]} of the walk "
+                                f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)"
+                            )
+                        if done:
+                            break
+                    if not expect_walk and mon.errors:
                         break
-                if not expect_walk and mon.errors:
-                    break
-                if time.monotonic() > deadline:
-                    what = "the plan" if window is None else "the end of the walk"
-                    raise DemoError(
-                        f"timed out after {timeout:.0f} s waiting for {what}"
-                        + (f" ({mon.errors[0]})" if mon.errors else "")
-                    )
-            compute = time.monotonic() - t_wall
-            code = recorder.stop()
-            if code != 0:
-                raise DemoError(
-                    f"the recorder exited with status {code}: {recorder.output_tail(5)}"
-                )
-        except ProcessError as exc:
-            raise DemoError(str(exc).splitlines()[0] + "\n" + str(exc)) from None
-        finally:
-            mon.close()
-            ctx.try_shutdown()
+                    if time.monotonic() > deadline:
+                        what = "the plan" if window is None else "the end of the walk"
+                        raise DemoError(
+                            f"timed out after {timeout:.0f} s waiting for {what}"
+                            + (f" ({mon.errors[0]})" if mon.errors else "")
+                        )
+                compute = time.monotonic() - t_wall
+                phase("stopping")
+                code = recorder.stop()
+                if code != 0:  # its file failed the check, or it could not finish it
+                    tail = recorder.output_tail(5)
+                    recorder_note = _finish_bag(mcap_path, say)
+                    if not mcap_path.is_file():
+                        raise DemoError(f"the recorder exited with status {code}: {tail}")
+                    recorder_note = f"recorder: exited with status {code}; {recorder_note}"
+            except ProcessError as exc:
+                raise DemoError(str(exc).splitlines()[0] + "\n" + str(exc)) from None
+            finally:
+                mon.close()
+                ctx.try_shutdown()
+    except Interrupted:
+        _finish_bag(mcap_path, say)  # every process is stopped: a .tmp left is final
+        raise
+    phase("summary")
     if not mcap_path.is_file():
         raise DemoError(f"{mcap_path} was not written")
     try:
@@ -389,7 +493,7 @@ def run_suite(
     except RecordingError as exc:
         raise DemoError(str(exc)) from None
     summary["compute_time_s"] = compute
-    summary["warnings"] = mon.warnings
+    summary["warnings"] = mon.warnings + ([recorder_note] if recorder_note else [])
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2) + "\n")
     tmp.replace(out / "summary.json")

@@ -13,7 +13,12 @@ Each child runs in its own session (process group), so a terminal's Ctrl-C reach
 launcher, which then stops the children in reverse start order: SIGINT (rclpy's clean
 shutdown), then SIGTERM, then SIGKILL, each after a timeout, to the whole group (grandchildren
 included). On Linux a child also gets SIGTERM if the launcher dies without cleaning up
-(``PR_SET_PDEATHSIG``). The output of each child (stdout and stderr, merged) is kept: the last
+(``PR_SET_PDEATHSIG``, set between fork and exec; a child whose launcher died before that
+terminates itself), and a wpg node stops promptly on SIGTERM even when idle
+(:func:`wpg_ros.runtime.node_base.run_node`): after ``kill -9`` of the launcher every node is
+gone within a second and the recorder has finished its file. :meth:`ProcessGroup.stop_all`
+cannot be cut short by an exception (a launcher's Ctrl-C): it stops every process, then
+re-raises. The output of each child (stdout and stderr, merged) is kept: the last
 lines go into error messages, everything into ``log_dir/<name>.log`` if a ``log_dir`` is given.
 """
 
@@ -38,12 +43,22 @@ class ProcessError(RuntimeError):
     """A child process that failed to start, died, or a graph that did not come up."""
 
 
-def _set_pdeathsig() -> None:  # runs in the child between fork and exec
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except Exception:
-        pass
+PR_SET_PDEATHSIG = 1
+
+
+def _pdeathsig(parent: int):
+    """The ``preexec_fn`` of a child of ``parent``: SIGTERM when the parent dies."""
+
+    def set_pdeathsig() -> None:  # runs in the child between fork and exec
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        except Exception:
+            return
+        if os.getppid() != parent:  # the launcher died before prctl: nobody will stop us
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return set_pdeathsig
 
 
 class ManagedProcess:
@@ -61,7 +76,7 @@ class ManagedProcess:
         self.argv = list(argv)
         self.tail: collections.deque[str] = collections.deque(maxlen=TAIL_LINES)
         self._log = open(log_path, "w", encoding="utf-8") if log_path else None
-        preexec = _set_pdeathsig if sys.platform.startswith("linux") else None
+        preexec = _pdeathsig(os.getpid()) if sys.platform.startswith("linux") else None
         try:
             self.popen = subprocess.Popen(
                 self.argv,
@@ -266,14 +281,31 @@ class ProcessGroup:
 
     # ------------------------------------------------------------------ stopping
     def stop_all(self) -> dict[str, int]:
-        """Stop every started process (reverse order); return ``{name: exit status}``."""
+        """Stop every started process (reverse order); return ``{name: exit status}``.
+        An exception while one stops (a launcher's Ctrl-C) does not leave the others running:
+        each is stopped, then the first exception is raised."""
         codes = {}
+        pending: BaseException | None = None
         for p in reversed(self.processes):
-            codes[p.name] = p.stop(self.sigint_timeout, self.sigterm_timeout)
+            try:
+                codes[p.name] = p.stop(self.sigint_timeout, self.sigterm_timeout)
+            except BaseException as exc:
+                pending = pending or exc
+                try:
+                    codes[p.name] = p.stop(self.sigint_timeout, self.sigterm_timeout)
+                except BaseException:
+                    pass
+        if pending is not None:
+            raise pending
         return codes
 
     def __enter__(self) -> ProcessGroup:
-        if threading.current_thread() is threading.main_thread():
+        # SIGTERM -> SystemExit (so the block's exit stops the children), unless the launcher
+        # has a SIGTERM handler of its own (wpg demo: launch.LauncherSignals)
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+        ):
 
             def on_sigterm(signum, frame):
                 raise SystemExit(128 + signum)
