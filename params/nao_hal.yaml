@@ -10,6 +10,8 @@ nao_hal:
     publish_clock: true      # publish /clock (simulated time k*T, starting at 0)
     model_params: ""         # NAO model YAML (limits); "" = params/nao.yaml
     sched_priority: 0        # 0: normal scheduler; 1..99: SCHED_FIFO (wpg demo --realtime: 30)
+    commander: ""            # the node whose /joint_commands are executed ("": any one; wpg demo:
+                             # pik_stage2); a second publisher, or another node, is a fault
     # initial posture, contract joint order (RHipYawPitch ... LElbowRoll), rad; clamped to limits
     initial_posture: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                       0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -27,4 +29,5 @@ descriptors:
     publish_clock: {description: "publish /clock (simulated time k T, starting at 0)"}
     model_params: {description: "NAO model YAML (limits); '' = params/nao.yaml"}
     sched_priority: {description: "0: normal scheduler; 1..99: SCHED_FIFO at this priority", range: [0, 99]}
+    commander: {description: "the one node whose /joint_commands are executed; '' = any single publisher"}
     initial_posture: {description: "the 22 joint angles (rad, interface order) the robot starts at; clamped to the limits"}

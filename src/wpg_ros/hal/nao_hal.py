@@ -37,6 +37,7 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 
 from wpg_core.joints import JOINT_NAMES
 from wpg_msgs_py import cdr
@@ -58,6 +59,9 @@ from wpg_ros.hal.safety import FilterResult, SafetyFilter
 from wpg_ros.hal.sensors import SensorPublisher
 from wpg_ros.runtime.node_base import WpgNode
 from wpg_ros.runtime.parameters import HAL_PARAMS, ParameterError
+
+#: what the ROS graph names a matched endpoint before discovery gave its node's name
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
 class NaoHal(WpgNode):
@@ -111,7 +115,20 @@ class NaoHal(WpgNode):
         self.pub_base = self.publisher(BASE_POSE_MEASURED)
         self.pub_sensors = SensorPublisher(self)  # FSRs, foot wrenches, IMU (if measured)
         # the per-tick streams as CDR bytes (raw=True, wpg_msgs_py.cdr)
-        self.sub_commands = self.subscription(JOINT_COMMANDS, self._on_command, raw=True)
+        # one commander: a second publisher on /joint_commands (or one not named `commander`)
+        # is a fault: its commands would be executed and each would advance the lock-step clock
+        self.commander = p["commander"]
+        self._foreign: str | None = None
+        self._publishers = 0
+        self._names_pending = False
+        self.sub_commands = self.create_subscription(
+            JOINT_COMMANDS.type,
+            JOINT_COMMANDS.name,
+            self._on_command,
+            JOINT_COMMANDS.qos,
+            raw=True,
+            event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched),
+        )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         cb = self._on_realtime_timer if self.mode == "realtime" else self._on_watchdog_timer
         self.timer = self.create_timer(self.period, cb, clock=steady)
@@ -135,15 +152,38 @@ class NaoHal(WpgNode):
         return self._wall() - ref >= limit
 
     # ------------------------------------------------------------------ callbacks
+    def _on_matched(self, info) -> None:
+        self._publishers = info.current_count
+        self._check_commander()
+
+    def _check_commander(self) -> None:
+        """More than one publisher on /joint_commands, or one that is not the commander, and
+        every command is refused from now on (the last safe posture is held). The graph may
+        learn a publisher's name after it matched: checked again every tick until it does."""
+        names = [i.node_name for i in self.get_publishers_info_by_topic(JOINT_COMMANDS.name)]
+        self._names_pending = UNKNOWN_NODE in names
+        foreign = [n for n in names if self.commander and n not in (self.commander, UNKNOWN_NODE)]
+        if self._foreign is None and (self._publishers > 1 or foreign):
+            self._names_pending = False
+            self._foreign = (
+                f"{self._publishers} publishers on /joint_commands "
+                f"({', '.join(sorted(names))}; commander: {self.commander or 'any one'})"
+            )
+            self._error = f"{self._foreign}; holding the last safe posture"
+            self._report(self.filter.step(None, self.period), watchdog=False)
+
     def _on_command(self, msg) -> None:
         self._last_command_wall = self._wall()
         self.counters["commands"] += 1
+        if self._foreign is not None:  # not one commander: hold, and no lock-step tick
+            self.counters["rejected_commands"] += 1
+            return
         try:
             target = joint_positions(msg)
             k = round(cdr.header_of(msg)[0] / self.period_ns)  # the tick it is for
             self._last_command_tick = max(self._last_command_tick, k)
             self._error = None
-        except ValueError as exc:
+        except ValueError as exc:  # (a later valid command clears the error)
             self.counters["rejected_commands"] += 1
             self._error = f"refused /joint_commands: {exc}; holding the last safe command"
             target, k = None, None
@@ -157,10 +197,14 @@ class NaoHal(WpgNode):
             # None after a refused command: hold
 
     def _on_watchdog_timer(self) -> None:
+        if self._names_pending:
+            self._check_commander()
         if self._watchdog_expired():
             self._step(None, watchdog=True)
 
     def _on_realtime_timer(self) -> None:
+        if self._names_pending:
+            self._check_commander()
         if self._ahead:
             if self.tick in self._ahead:
                 self._target = self._ahead.pop(self.tick)
