@@ -14,23 +14,19 @@ without strict priority, one step per sample (dt = 1, gain 1: its Newton step).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from wpg_core.config import load_pattern_params  # noqa: E402
-from wpg_core.footsteps import load_footstep_table, plan_from_table, scenario_path  # noqa: E402
-from wpg_core.gaze import gaze_angles, rotation_zyx  # noqa: E402
-from wpg_core.ik import IKTargets, PrioritizedIK, initial_configuration  # noqa: E402
-from wpg_core.model import NaoModel  # noqa: E402
-from wpg_core.preview import preview_batch, preview_gains  # noqa: E402
-from wpg_core.swing import feet_trajectories  # noqa: E402
-from wpg_core.zmp_reference import build_timeline, support_sides, zmp_reference  # noqa: E402
+from wpg_core.config import load_pattern_params
+from wpg_core.footsteps import load_footstep_table, plan_from_table, scenario_path
+from wpg_core.gaze import gaze_angles, rotation_zyx
+from wpg_core.ik import IKTargets, PrioritizedIK, initial_configuration
+from wpg_core.model import NaoModel
+from wpg_core.preview import preview_batch, preview_gains
+from wpg_core.swing import feet_trajectories
+from wpg_core.zmp_reference import build_timeline, support_sides, zmp_reference
 
 SIDES = ("right", "left")
 

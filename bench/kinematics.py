@@ -10,18 +10,15 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from wpg_core import kinematics as kin  # noqa: E402
-from wpg_core.model import NaoModel  # noqa: E402
-from wpg_core.zmp_estimation import multibody_zmp_trajectory  # noqa: E402
+from wpg_core import kinematics as kin
+from wpg_core.model import NaoModel
+from wpg_core.zmp_estimation import multibody_zmp_trajectory
 
 
 def cpu_name() -> str:

@@ -19,20 +19,15 @@ import argparse
 import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import pinocchio as pin  # noqa: E402
-
-from wpg_core.config import load_pattern_params  # noqa: E402
-from wpg_core.footsteps import load_footstep_table, scenario_path  # noqa: E402
-from wpg_core.metrics import summarize  # noqa: E402
-from wpg_core.model import NaoModel  # noqa: E402
-from wpg_core.pattern import PatternGenerator  # noqa: E402
+from wpg_core.config import load_pattern_params
+from wpg_core.footsteps import load_footstep_table, scenario_path
+from wpg_core.metrics import summarize
+from wpg_core.model import NaoModel
+from wpg_core.pattern import PatternGenerator
 
 PIK_TARGET_MS = 0.5  # ms per sample per stage (issue #3)
 WALK_TARGET_S = 0.75  # two-stage wall time per 750 samples (issue #3)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+# the one path line: wpg_testing.ros (ros_graph, Probe) lives in the test tree, not the package
 sys.path.insert(0, str(ROOT / "test"))
 
 
@@ -48,7 +48,6 @@ def _steal_s() -> float:
 def run(
     realtime: bool, goal, duration: float, samples: int, normal_scheduler: bool = False
 ) -> dict:
-    from ros_helpers import ros_graph
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.pipeline import sample_index
     from wpg_msgs_py.topics import (
@@ -60,6 +59,7 @@ def run(
         LANDMARK,
     )
     from wpg_ros.runtime.launch import SUITE, realtime_overrides, start_suite
+    from wpg_testing.ros import ros_graph
 
     T_NS = 10_000_000
     out: dict = {}

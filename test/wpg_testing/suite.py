@@ -1,20 +1,14 @@
-"""Session-wide runs of the node suite shared by test_equivalence, test_bags and test_demo
-(each run starts every node as its own process and walks once, ~20-30 s on 2 cores)."""
+"""What the suite tests read from a run of the node suite: the inputs recorded in a bag, the
+executed plan's /joint_commands, the joint-command safety check. The runs themselves are the
+fixtures of test/suite/conftest.py."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
-import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from wpg_testing import ROOT
+
 BAGS = ROOT / "bags"
-sys.path.insert(0, str(ROOT / "scripts"))
-
-import record_bags  # noqa: E402
 
 
 def bag_inputs(path):
@@ -45,9 +39,9 @@ def assert_commands_safe(commands: dict, nao, sample_time: float = 0.01) -> None
 
 def commands_from_plan_start(path) -> np.ndarray:
     """/joint_commands (K, 22) from the executed plan's start sample to its end."""
+    from wpg_core.config import load_pattern_params
     from wpg_core.zmp_reference import build_timeline
     from wpg_ros.recording.run_reader import read_run
-    from wpg_core.config import load_pattern_params
 
     p = load_pattern_params(None)
     run = read_run(path)
@@ -55,34 +49,3 @@ def commands_from_plan_start(path) -> np.ndarray:
     n = build_timeline(plan, p.timing, p.sample_time).n_samples
     cmd = data["/joint_commands"]
     return np.array([cmd[k] for k in range(start, start + n)])
-
-
-#: one run per session, whichever test module asks first (fixtures imported into several
-#: modules are separate fixtures for pytest, so the result is cached here)
-_RUNS: dict[str, tuple] = {}
-
-
-@pytest.fixture
-def footsteps_run(tmp_path_factory):
-    """The inputs of bags/footsteps_short.mcap walked by the suite (run_suite)."""
-    if "footsteps" not in _RUNS:
-        from wpg_ros.runtime.launch import run_suite
-
-        footsteps, _, landmark = bag_inputs(BAGS / "footsteps_short.mcap")
-        out = tmp_path_factory.mktemp("footsteps_run")
-        summary = run_suite(out, footsteps=footsteps, landmark=landmark, quiet=True)
-        _RUNS["footsteps"] = (out, summary)
-    return _RUNS["footsteps"]
-
-
-@pytest.fixture
-def goal_run(tmp_path_factory):
-    """``wpg demo`` on the goal and landmark of bags/goal_short.mcap (the console script)."""
-    if "goal" not in _RUNS:
-        _, goal, landmark = bag_inputs(BAGS / "goal_short.mcap")
-        out = tmp_path_factory.mktemp("goal_run")
-        proc = subprocess.run([str(ROOT / ".venv/bin/wpg"), "demo", "--goal", *map(str, goal),
-                               "--landmark", *map(str, landmark), "--out", str(out)],
-                              capture_output=True, text=True, timeout=400)
-        _RUNS["goal"] = (out, proc)
-    return _RUNS["goal"]

@@ -17,8 +17,6 @@ from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.launch import SUITE, realtime_overrides
 from wpg_core.online import PREROLL_SETTLE_TICKS, stage1_frontier
 
-SRC = os.path.join(os.path.dirname(__file__), "..", "src")
-
 
 @pytest.mark.parametrize("lead, delay", [(162, 50), (164, 50), (162, 1), (10, 40)])
 def test_preroll_is_spread_over_the_start_delay_and_ends_where_it_would(lead, delay):
@@ -50,8 +48,8 @@ def test_realtime_overrides_put_the_tick_chain_first():
 
 
 def _child(code: str) -> str:
-    env = dict(os.environ, PYTHONPATH=SRC)
-    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env,
+    # the venv's interpreter: wpg is installed there (no PYTHONPATH to src/)
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     return out.stdout.strip()

@@ -1,4 +1,5 @@
-"""MuJoCo physics of the seed's NAO (wpg_core.physics, MujocoBackend, wpg simulate).
+"""MuJoCo physics of the seed's NAO (wpg_core.physics; the nao_hal backend on it:
+test/ros/test_physics_hal.py).
 
 The model checks read MuJoCo's compiled fields (mujoco.MjModel) and compare them with the
 pinocchio model of wpg_core.model: two independent builds from params/nao.yaml.
@@ -10,15 +11,8 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from wpg_core.footsteps import initial_stance  # noqa: E402
-from wpg_core.ik import initial_configuration  # noqa: E402
-from wpg_core.model import NaoModel  # noqa: E402
 from wpg_core.physics.mjcf import build_mujoco_model  # noqa: E402
 from wpg_core.physics.sim import NaoSim, _nonneg_split, replay  # noqa: E402
-from wpg_ros.hal.backends import make_backend  # noqa: E402
-
-_NAO = NaoModel()
-WEIGHT = _NAO.total_mass * _NAO.gravity          # N: the robot standing still on its FSRs
 
 T = 0.01
 
@@ -26,12 +20,6 @@ T = 0.01
 @pytest.fixture(scope="module")
 def mj_model(nao):
     return build_mujoco_model(nao.params)
-
-
-@pytest.fixture(scope="module")
-def stance_q(nao):
-    feet = {s: f.se3() for s, f in initial_stance().items()}
-    return initial_configuration(nao, 0.27, feet)
 
 
 def _mj_name(m, obj, i):
@@ -101,22 +89,6 @@ def test_standing_fsr_zmp_is_the_com_projection(nao, stance_q):
     assert np.max(np.abs(st.joints - stance_q[7:])) < np.radians(1.0)
 
 
-def test_watchdog_hold_keeps_the_robot_up(stance_q):
-    """What nao_hal does when commands stop: the backend keeps getting the last posture."""
-    backend = make_backend("mujoco")
-    q = backend.reset(stance_q[7:])
-    z0 = backend.base_pose().translation[2]
-    for _ in range(200):                                       # 2 s
-        q = backend.apply(stance_q[7:], T)
-    base = backend.base_pose()
-    assert abs(base.translation[2] - z0) < 5e-3
-    assert np.degrees(np.arccos(base.rotation[2, 2])) < 2.0
-    s = backend.sensors()
-    assert s.fsr.shape == (8,) and s.fsr.sum() == pytest.approx(WEIGHT, rel=2e-3)
-    assert s.foot_wrench["left"][0][2] + s.foot_wrench["right"][0][2] == pytest.approx(s.fsr.sum())
-    np.testing.assert_allclose(q, stance_q[7:], atol=np.radians(1.0))
-
-
 @pytest.fixture(scope="module")
 def forward_run(nao):
     from wpg_core.config import load_pattern_params
@@ -145,26 +117,3 @@ def test_forward_walk_ends_at_its_plan(nao, forward_run):
     result, run = forward_run
     err = pose_error(nao, run.q[-1], result.final.q[-1])
     assert err["mid_stance_position"] < 0.03 and err["mid_stance_yaw_deg"] < 3.0
-
-
-def test_nao_hal_publishes_physics_sensors():
-    from ros_helpers import ros_graph, start_hal
-
-    from wpg_msgs_py.topics import BASE_POSE_MEASURED
-    from wpg_msgs_py.topics import FOOT_WRENCH, FSR, IMU
-
-    with ros_graph() as (env, procs, probe):
-        subs = {t.name: probe.subscribe(t) for t in (FSR, IMU, BASE_POSE_MEASURED,
-                                                     *FOOT_WRENCH.values())}
-        hal = start_hal(procs, probe, backend="mujoco")
-        for _ in range(20):
-            hal.send(np.zeros(22))
-        probe.spin_until(lambda: all(subs.values()), what="physics sensor topics")
-        fsr = subs[FSR.name][-1]
-        assert list(fsr.name) == ["LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR",
-                                  "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"]
-        assert sum(fsr.effort) == pytest.approx(WEIGHT, rel=0.05)
-        left = subs[FOOT_WRENCH["left"].name][-1]
-        assert left.header.frame_id == "l_sole" and left.wrench.force.z > 10.0
-        assert subs[IMU.name][-1].linear_acceleration.z == pytest.approx(9.81, abs=0.3)
-        assert subs[BASE_POSE_MEASURED.name][-1].pose.position.z > 0.3

@@ -9,9 +9,9 @@ import sys
 import textwrap
 
 import numpy as np
-from suite_runs import assert_commands_safe
 
 from wpg_core.model import NaoModel
+from wpg_testing.suite import assert_commands_safe
 
 FIRST_GOAL = (0.60, 0.0, 0.0)
 NEW_GOAL = (0.80, 0.20, 0.3)

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 import pytest
-from suite_runs import assert_commands_safe
 
 from wpg_core.model import NaoModel
+from wpg_testing.suite import assert_commands_safe
 
 TWIST = (0.05, 0.0, 0.1)      # m/s forward, rad/s left: 3.5 cm and 0.07 rad per 0.7 s step
 

@@ -1,125 +1,42 @@
-"""Item 6: bad input and faults, node by node (all in one process, fast), and a node that dies
-mid-walk (the suite as processes).
+"""Item 6: bad input and faults, node by node (all in one process, fast; the node that dies
+mid-walk, the suite as processes, is test/suite/test_node_death.py).
 
 Every fault gives an ERROR (or WARN) on /diagnostics naming the bad value; the walk refuses to
 start (nothing planned) or holds a safe posture; no joint command outside the limits is
 published.
 """
 
-import contextlib
-import os
-import signal
-import time
-
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.context import Context
-from rclpy.parameter import Parameter
 
-from wpg_msgs_py.convert import (joint_positions, joint_state, point_stamped,
-                                 pose_array_from_soles, pose_stamped_from_xytheta)
-from wpg_msgs_py.topics import (DIAGNOSTICS, FOOTSTEP_GOALS, FOOTSTEPS, GAZE_TARGET, GOAL_POSE,
-                                JOINT_COMMANDS, JOINT_STATES, LANDMARK, STAGE1_TASKS,
-                                STAGE2_TASKS)
-from wpg_ros.runtime.env import ros_environment
-from wpg_ros.runtime.executor import LeanExecutor
-from wpg_ros.runtime.launch import NODES
+from wpg_msgs_py.convert import (
+    joint_positions,
+    point_stamped,
+    pose_array_from_soles,
+    pose_stamped_from_xytheta,
+)
 from wpg_msgs_py.pipeline import tasks_msg
+from wpg_msgs_py.topics import (
+    FOOTSTEP_GOALS,
+    FOOTSTEPS,
+    GAZE_TARGET,
+    GOAL_POSE,
+    JOINT_COMMANDS,
+    LANDMARK,
+    STAGE1_TASKS,
+    STAGE2_TASKS,
+)
+from wpg_testing.inprocess import graph, start_planner_pipeline
 
 T_NS = 10_000_000
-
-
-def node_factory(name: str, params_file=None, **kwargs):
-    """A callable building node ``name`` of the suite (wpg_ros.runtime.launch.NODES) in this
-    process; ``params_file``: its parameter file (default: the node's own)."""
-    import importlib
-
-    module, class_name, _argv = NODES[name]
-    cls = getattr(importlib.import_module(module), class_name)
-    if name.startswith("pik_stage"):
-        return lambda: cls(int(name[-1]), params_file, **kwargs)
-    return lambda: cls(params_file, **kwargs)
-
-
-class Graph:
-    """Nodes of the suite in this process, plus a probe to publish and listen."""
-
-    def __init__(self, ctx):
-        self.ctx = ctx
-        self.executor = LeanExecutor(context=ctx)   # the nodes' own executor
-        self.nodes = []
-        self.probe = rclpy.create_node("fault_probe", context=ctx,
-                                       start_parameter_services=False)
-        self.executor.add_node(self.probe)
-        self.pubs, self.got = {}, {}
-
-    def add(self, name, **params):
-        node = node_factory(name, context=self.ctx, parameter_overrides=[
-            Parameter(k, value=v) for k, v in params.items()])()
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def listen(self, topic):
-        box = self.got.setdefault(topic.name, [])
-        self.probe.create_subscription(topic.type, topic.name, box.append, topic.qos)
-        return box
-
-    def publish(self, topic, msg):
-        if topic.name not in self.pubs:
-            self.pubs[topic.name] = self.probe.create_publisher(topic.type, topic.name, topic.qos)
-            self.spin_until(lambda: self.pubs[topic.name].get_subscription_count() > 0,
-                            f"a subscriber on {topic.name}")
-        self.pubs[topic.name].publish(msg)
-
-    def spin_until(self, cond, what, timeout=20.0):
-        end = time.monotonic() + timeout
-        while not cond():
-            assert time.monotonic() < end, f"timed out waiting for {what}"
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def spin_for(self, seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def status(self, node_name, level):
-        return [s for d in self.got.get(DIAGNOSTICS.name, []) for s in d.status
-                if s.name.lstrip("/") == node_name and s.level == level]
-
-
-@contextlib.contextmanager
-def graph():
-    with ros_environment(force=True) as env:
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
-        g = Graph(ctx)
-        g.listen(DIAGNOSTICS)
-        try:
-            yield g
-        finally:
-            for n in [*g.nodes, g.probe]:
-                g.executor.remove_node(n)
-                n.destroy_node()
-            ctx.try_shutdown()
-
-
-def _start_planner_pipeline(g):
-    """Make the planner believe the pipeline runs: one joint command and a tick."""
-    planner = g.nodes[0]
-    g.publish(JOINT_COMMANDS, joint_state(np.zeros(22), 0.0))
-    g.spin_until(lambda: planner.running, "the planner to see a command")
-    g.publish(JOINT_STATES, joint_state(np.zeros(22), 0.5))
-    g.spin_until(lambda: planner.frontier is not None, "the planner's frontier")
 
 
 def test_planner_refuses_nan_goal_and_unreachable_steps():
     with graph() as g:
         planner = g.add("footstep_planner")
         plans = g.listen(FOOTSTEPS)
-        _start_planner_pipeline(g)
+        start_planner_pipeline(g)
         bad = pose_stamped_from_xytheta(0.3, 0.0, 0.0)
         bad.pose.position.x = float("nan")
         g.publish(GOAL_POSE, bad)
@@ -203,20 +120,3 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
         for c in cmds:
             q = joint_positions(c)
             assert np.all((q >= nao.lower) & (q <= nao.upper))
-
-
-def test_node_dying_mid_walk_is_reported_and_hal_holds(tmp_path):
-    from wpg_ros.runtime.launch import DemoError, run_suite
-
-    killed = {}
-
-    def kill(procs, sample):
-        p = next(p for p in procs.processes if p.name == "pik_stage2")
-        killed["pid"] = p.pid
-        os.kill(p.pid, signal.SIGKILL)
-
-    with pytest.raises(DemoError, match=r"pik_stage2 \(pid \d+\) exited with signal 9"):
-        run_suite(tmp_path, footsteps=[(0.0, 0.1125, 0.0), (0.05, 0.0, 0.0)],
-                  landmark=(1.0, 1.0, 0.5), quiet=True, on_walking=kill, timeout=120)
-    assert killed
-    assert not (tmp_path / "summary.json").exists()

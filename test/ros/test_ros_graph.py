@@ -9,7 +9,7 @@ import pytest
 import rclpy
 from rclpy.context import Context
 
-from ros_helpers import HELPER_SCRIPT, HalDriver, Probe, ros_graph
+from wpg_testing.ros import HELPER_SCRIPT, HalDriver, Probe, ros_graph
 from wpg_core.joints import JOINT_NAMES
 from wpg_msgs_py.convert import joint_positions, time_to_ns
 from wpg_msgs_py.topics import DIAGNOSTICS, JOINT_STATES

@@ -5,7 +5,6 @@ implements Rodrigues (eq. 2.11), eq. 2.13-2.15 and the CoM (eq. 2.82) from scrat
 """
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -13,8 +12,9 @@ import pytest
 import yaml
 
 from wpg_core.model import ModelError, NaoModel, nao_model
+from wpg_testing import ROOT
 
-PARAMS = Path(__file__).resolve().parents[1] / "params" / "nao.yaml"
+PARAMS = ROOT / "params" / "nao.yaml"
 
 # The contract's joint order, written out (bodies 2...23 of Appendix E).
 CONTRACT_JOINTS = (

@@ -1,11 +1,11 @@
-"""Shared ROS test helpers (owned by the ROS plumbing tests).
+"""Shared ROS test helpers (the multi-process ROS tests of test/ros/, and bench/ros.py).
 
 * :func:`ros_graph` -- an isolated DDS graph for one test: ``ros_environment(force=True)`` (own
   ``ROS_DOMAIN_ID``, localhost-only Fast DDS profile), a :class:`ProcessGroup` for the child
   processes, and a :class:`Probe` node of the test process in its own rclpy context;
   everything is stopped on exit.
 * :class:`Probe` -- publishes/subscribes contract topics and spins until a condition holds.
-* ``python test/ros_helpers.py publish_commands ...`` -- a child process that publishes
+* ``python test/wpg_testing/ros.py publish_commands ...`` -- a child process that publishes
   ``/joint_commands`` (for the two-process tests).
 """
 

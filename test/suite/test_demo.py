@@ -1,12 +1,13 @@
-"""Item 4: ``wpg demo`` (contract): input checks, the walk, run.mcap and summary.json; ``wpg node``."""
+"""Item 4: ``wpg demo`` (contract): input checks, the walk, run.mcap and summary.json; ``wpg node``
+(the ``--backend mujoco`` check, in-process: test/ros/test_demo_backend.py)."""
 
 import json
 import subprocess
 
 import numpy as np
 
-from suite_runs import ROOT, goal_run  # noqa: F401
-from wpg_msgs_py.topics import TOPICS, CLOCK_TOPIC
+from wpg_msgs_py.topics import CLOCK_TOPIC, TOPICS
+from wpg_testing import ROOT
 
 WPG = str(ROOT / ".venv/bin/wpg")
 KEYS = {"samples", "sample_time", "compute_time_s", "zmp_error_stage1", "zmp_error_stage2",
@@ -40,24 +41,12 @@ def test_demo_refuses_bad_input_before_starting(tmp_path):
         assert not out.exists()
 
 
-def test_demo_mujoco_backend_or_clear_error(tmp_path):
-    from wpg_ros.hal.backends import BACKENDS, BackendError
-
-    try:
-        BACKENDS["mujoco"]()
-    except BackendError:
-        proc = _wpg("demo", "--backend", "mujoco", "--out", str(tmp_path / "m"))
-        assert proc.returncode == 2 and "physics issue" in proc.stderr
-    except Exception:
-        pass  # implemented by the physics issue
-
-
 def test_wpg_node_unknown_name():
     proc = _wpg("node", "not_a_node")
     assert proc.returncode == 2 and "choose one of" in proc.stderr
 
 
-def test_demo_walks_to_the_goal_and_writes_outputs(goal_run):  # noqa: F811
+def test_demo_walks_to_the_goal_and_writes_outputs(goal_run):
     from wpg_ros.recording.mcap_io import channel_info, read_messages
 
     out, proc = goal_run

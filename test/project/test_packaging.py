@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from wpg_testing import ROOT
+
 PACKAGES = ("wpg_core", "wpg_msgs_py", "wpg_ros")
 
 

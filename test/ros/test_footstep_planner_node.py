@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from test_nodes_faults import _start_planner_pipeline, graph
+from wpg_testing.inprocess import graph, start_planner_pipeline
 from wpg_msgs_py.convert import (joint_state, obstacle_markers, pose_stamped_from_xytheta,
                                  soles_from_pose_array, twist_msg)
 from wpg_msgs_py.topics import CMD_VEL, FOOTSTEPS, GOAL_POSE, JOINT_STATES, OBSTACLES
@@ -28,7 +28,7 @@ def test_cmd_vel_walks_replans_every_step_and_stops_side_by_side():
     with graph() as g:
         planner = g.add("footstep_planner")
         plans = g.listen(FOOTSTEPS)
-        _start_planner_pipeline(g)
+        start_planner_pipeline(g)
         d = 0.04                                         # m per step
         g.publish(CMD_VEL, twist_msg(vx=d / planner.step_period))
         g.spin_until(lambda: plans, "a velocity plan")
@@ -77,7 +77,7 @@ def test_bad_twist_is_refused_and_nothing_is_planned():
     with graph() as g:
         g.add("footstep_planner")
         plans = g.listen(FOOTSTEPS)
-        _start_planner_pipeline(g)
+        start_planner_pipeline(g)
         g.publish(CMD_VEL, twist_msg(vx=float("inf")))
         g.spin_until(lambda: g.status("footstep_planner", DiagnosticStatus.ERROR), "an ERROR")
         msg = g.status("footstep_planner", DiagnosticStatus.ERROR)[-1].message
@@ -96,7 +96,7 @@ def test_obstacles_topic_reroutes_the_goal_and_refuses_a_goal_inside_one():
     with graph() as g:
         planner = g.add("footstep_planner")
         plans = g.listen(FOOTSTEPS)
-        _start_planner_pipeline(g)
+        start_planner_pipeline(g)
         disc = {"circle": {"center": [0.3, 0.05], "radius": 0.08}}
         g.publish(OBSTACLES, obstacle_markers([disc]))
         g.spin_until(lambda: len(planner.obstacles) == 1, "the obstacle")
@@ -166,7 +166,7 @@ def test_a_slow_goal_search_that_misses_its_boundary_is_planned_again_later(monk
     with graph() as g:
         planner = g.add("footstep_planner", planning_lead_samples=0)
         plans = g.listen(FOOTSTEPS)
-        _start_planner_pipeline(g)
+        start_planner_pipeline(g)
         g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.6, 0.05, 0.0))
         g.spin_until(lambda: plans, "the first plan", timeout=60)
         start = planner.state.start

@@ -5,7 +5,9 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+from wpg_testing import ROOT
+
+SRC = ROOT / "src"
 PACKAGES = ("wpg_core", "wpg_msgs_py", "wpg_ros")
 #: room -> the rooms it may import (itself included); the README's layout table
 ALLOWED = {
