@@ -194,14 +194,19 @@ class McapRosWriter:
     """
 
     def __init__(
-        self, path: str | os.PathLike, *, compression: str = "none", chunk_size: int = 1024 * 1024
+        self,
+        path: str | os.PathLike,
+        *,
+        compression: str = "none",
+        chunk_size: int = 1024 * 1024,
+        tmp_suffix: str = ".tmp",
     ):
         if compression not in _COMPRESSION:
             raise ValueError(
                 f"compression must be one of {sorted(_COMPRESSION)}, got {compression!r}"
             )
         self.path = Path(path)
-        self.tmp_path = self.path.with_name(self.path.name + ".tmp")
+        self.tmp_path = self.path.with_name(self.path.name + tmp_suffix)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.tmp_path, "wb")
         self._writer = Writer(
@@ -539,7 +544,11 @@ def recover(src: str | os.PathLike, dst: str | os.PathLike) -> Recovery:
     message, and write them with a fresh summary, index and ``rosbag2`` metadata. ``dst`` is
     then checked like any recording (:meth:`McapRosWriter.close`)."""
     schemas_by_id: dict[int, Schema] = {}
-    w = McapRosWriter(dst)
+    # not <dst>.tmp: that is usually ``src`` itself (recover run.mcap.tmp into run.mcap)
+    dst = Path(dst)
+    if Path(src).resolve() in (dst.resolve(), (dst.parent / (dst.name + ".recovering")).resolve()):
+        raise McapError(f"cannot recover {src} into {dst}: the same file")
+    w = McapRosWriter(dst, tmp_suffix=".recovering")
     ids: dict[int, _Channel] = {}
     kept: Counter[str] = Counter()
     stopped = ""
