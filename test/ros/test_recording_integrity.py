@@ -73,15 +73,18 @@ def check_recording(path: Path, written: dict[str, int] | None = None) -> list[s
     from wpg_ros.recording.mcap_io import check_file
 
     if not path.is_file():
-        return [f"{path.name}: not written" + (" (a .tmp left)" if Path(f"{path}.tmp").exists()
-                                               else "")]
+        return [
+            f"{path.name}: not written" + (" (a .tmp left)" if Path(f"{path}.tmp").exists() else "")
+        ]
     check = check_file(path)
     problems = list(check.problems)
     if written is not None:
         for topic in set(written) | set(check.stored):
             if written.get(topic, 0) != check.stored.get(topic, 0):
-                problems.append(f"{topic}: recorder wrote {written.get(topic, 0)}, "
-                                f"file holds {check.stored.get(topic, 0)}")
+                problems.append(
+                    f"{topic}: recorder wrote {written.get(topic, 0)}, "
+                    f"file holds {check.stored.get(topic, 0)}"
+                )
     try:
         n = 0
         with AnyReader([path]) as reader:
@@ -124,8 +127,9 @@ def stop_loop(out_dir: Path, n: int, seed: int) -> dict:
             bad.append(f"{out.name}: run_node returned {status}")
         problems = check_recording(out, written)
         if problems:
-            bad.append(f"{out.name} ({signal.Signals(sig).name} after {1e3 * delay:.0f} ms): "
-                       f"{problems}")
+            bad.append(
+                f"{out.name} ({signal.Signals(sig).name} after {1e3 * delay:.0f} ms): {problems}"
+            )
         messages += sum((written or {}).values())
         out.unlink(missing_ok=True)
     return {"stops": n, "messages": messages, "bad": bad}
@@ -136,8 +140,10 @@ def flood_graph(tmp_path):
     from wpg_ros.runtime.env import ros_environment
     from wpg_ros.runtime.processes import ProcessGroup
 
-    with ros_environment(force=True) as env, \
-            ProcessGroup(env, sigint_timeout=5.0, sigterm_timeout=3.0) as procs:
+    with (
+        ros_environment(force=True) as env,
+        ProcessGroup(env, sigint_timeout=5.0, sigterm_timeout=3.0) as procs,
+    ):
         fl = procs.start("flood", [sys.executable, str(HERE), "flood"])
         deadline = time.monotonic() + 30
         while "flooding" not in fl.output_tail():
@@ -158,9 +164,20 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
     bad: list[str] = []
     total_messages = 0
     # -- IN_PROCESS_WORKERS processes, each stopping its own in-process recorder again and again
-    workers = [procs.start(f"stops_{w}", [sys.executable, str(HERE), "stops", str(tmp_path),
-                                          str(IN_PROCESS_STOPS // IN_PROCESS_WORKERS), str(w)])
-               for w in range(IN_PROCESS_WORKERS)]
+    workers = [
+        procs.start(
+            f"stops_{w}",
+            [
+                sys.executable,
+                str(HERE),
+                "stops",
+                str(tmp_path),
+                str(IN_PROCESS_STOPS // IN_PROCESS_WORKERS),
+                str(w),
+            ],
+        )
+        for w in range(IN_PROCESS_WORKERS)
+    ]
 
     # -- meanwhile real recorder processes, PROCESSES_PER_BATCH at once, stopped at random
     #    times as ProcessGroup does (SIGINT to the group, SIGTERM after 5 s, SIGKILL)
@@ -169,8 +186,11 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
         batch = []
         for i in range(PROCESSES_PER_BATCH):
             out = tmp_path / f"proc_{b}_{i}.mcap"
-            p = procs.start_node("wpg_ros.nodes.recorder", name=f"wpg_recorder_{b}_{i}",
-                                 args=["--out", str(out), "--topics", *FLOOD_TOPICS])
+            p = procs.start_node(
+                "wpg_ros.nodes.recorder",
+                name=f"wpg_recorder_{b}_{i}",
+                args=["--out", str(out), "--topics", *FLOOD_TOPICS],
+            )
             batch.append((p, out))
         deadline = time.monotonic() + 30
         while not all("recording" in p.output_tail() for p, _ in batch):
@@ -184,8 +204,7 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
             time.sleep(delay)
             codes[p.name] = p.stop(sigint_timeout=5.0, sigterm_timeout=3.0)
 
-        threads = [threading.Thread(target=stop, args=(p, rng.uniform(0.0, 0.3)))
-                   for p, _ in batch]
+        threads = [threading.Thread(target=stop, args=(p, rng.uniform(0.0, 0.3))) for p, _ in batch]
         for t in threads:
             t.start()
         for t in threads:
@@ -212,9 +231,11 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
         total_messages += result["messages"]
         bad += result["bad"]
     t_all = time.monotonic() - t0
-    print(f"\n{n_proc} recorder processes stopped in {t_proc:.1f} s; {n_inproc} in-process "
-          f"stops in {IN_PROCESS_WORKERS} workers; {t_all:.1f} s in all; {total_messages} "
-          f"messages recorded; {len(bad)} damaged")
+    print(
+        f"\n{n_proc} recorder processes stopped in {t_proc:.1f} s; {n_inproc} in-process "
+        f"stops in {IN_PROCESS_WORKERS} workers; {t_all:.1f} s in all; {total_messages} "
+        f"messages recorded; {len(bad)} damaged"
+    )
     assert n_proc + n_inproc >= 200
     assert total_messages > 10_000  # the flood reached the recorders
     assert not bad, "\n".join(bad[:10])
@@ -226,8 +247,11 @@ def test_killed_recorder_tmp_is_recovered(flood_graph, tmp_path):
     out = tmp_path / "run.mcap"
     # a small chunk size is not available from the command line: flood long enough for the
     # writer to have flushed whole chunks (1 MiB each) before the kill
-    p = procs.start_node("wpg_ros.nodes.recorder", name="wpg_recorder_killed",
-                         args=["--out", str(out), "--topics", *FLOOD_TOPICS])
+    p = procs.start_node(
+        "wpg_ros.nodes.recorder",
+        name="wpg_recorder_killed",
+        args=["--out", str(out), "--topics", *FLOOD_TOPICS],
+    )
     tmp = Path(f"{out}.tmp")
     deadline = time.monotonic() + 30
     while not (tmp.exists() and tmp.stat().st_size > 2_500_000):
@@ -238,8 +262,12 @@ def test_killed_recorder_tmp_is_recovered(flood_graph, tmp_path):
     p.popen.wait(timeout=10)
     procs.processes.remove(p)
     assert tmp.exists() and not out.exists()
-    done = subprocess.run([sys.executable, "-m", "wpg_ros.cli.main", "bag", "recover", str(tmp),
-                           str(out)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "wpg_ros.cli.main", "bag", "recover", str(tmp), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     assert "kept" in done.stdout and "messages" in done.stdout, done.stdout
     kept = int(done.stdout.split("kept ")[1].split()[0])
