@@ -16,11 +16,17 @@ This module does the same from ``<prefix>/share/<pkg>/msg/<Type>.msg`` (the
 common_interfaces wheels install those files under the venv's ``share/``), so the schema is
 exactly what ``ros2 bag record`` would write. It also gives the RIHS01 type hash
 (``topic_type_hash``) from the ``<Type>.json`` type descriptions next to them.
+
+Types with no wheel on PyPI (``tf2_msgs/msg/TFMessage``) have their ``.msg`` text here
+(:data:`BUNDLED_MSG_TEXTS`, copied from ROS 2 Jazzy's ``tf2_msgs``) and their type hash is
+computed from their fields with rosidl's algorithm (:func:`rihs01`).
 """
 
 from __future__ import annotations
 
+import copy
 import functools
+import hashlib
 import importlib
 import json
 import os
@@ -52,6 +58,17 @@ _PRIMITIVES = frozenset(
     }
 )
 _MAX_DEPTH = 50
+
+
+#: ``.msg`` texts of the types no installed wheel ships (ROS 2 Jazzy, verbatim), and the fields
+#: of their type descriptions: (name, rosidl type id, nested type) — 145 is an unbounded
+#: sequence of a nested type (rosidl's FIELD_TYPE_NESTED_TYPE_UNBOUNDED_SEQUENCE).
+BUNDLED_MSG_TEXTS = {
+    "tf2_msgs/msg/TFMessage": "geometry_msgs/TransformStamped[] transforms\n",
+}
+_BUNDLED_FIELDS = {
+    "tf2_msgs/msg/TFMessage": (("transforms", 145, "geometry_msgs/msg/TransformStamped"),),
+}
 
 
 class SchemaError(LookupError):
@@ -100,7 +117,13 @@ def _find(pkg: str, ns: str, name: str, ext: str) -> Path:
 def msg_file_text(type_name: str) -> str:
     """The text of the ``.msg`` file of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``)."""
     pkg, ns, name = _split(type_name)
-    return _find(pkg, ns, name, ".msg").read_text(encoding="utf-8")
+    try:
+        return _find(pkg, ns, name, ".msg").read_text(encoding="utf-8")
+    except SchemaError:
+        bundled = BUNDLED_MSG_TEXTS.get(f"{pkg}/{ns}/{name}")
+        if bundled is None:
+            raise
+        return bundled
 
 
 def dependencies(text: str, package: str) -> list[str]:
@@ -137,16 +160,55 @@ def msg_definition(type_name: str) -> str:
 def type_hash(type_name: str) -> str:
     """The RIHS01 type hash of ``type_name`` (rosidl's ``<Type>.json``), or '' if not shipped."""
     pkg, ns, name = _split(type_name)
+    full = f"{pkg}/{ns}/{name}"
     try:
         path = _find(pkg, ns, name, ".json")
     except SchemaError:
-        return ""
+        return _bundled_type_hash(full) if full in _BUNDLED_FIELDS else ""
     data = json.loads(path.read_text(encoding="utf-8"))
-    full = f"{pkg}/{ns}/{name}"
     for entry in data.get("type_hashes", []):
         if entry.get("type_name") == full:
             return str(entry.get("hash_string", ""))
     return ""
+
+
+def rihs01(type_description_msg: dict) -> str:
+    """RIHS01 hash of a ``type_description_msg`` (rosidl_generator_type_description's
+    ``calculate_type_hash``: the JSON without the fields' default values, sha256)."""
+    hashable = copy.deepcopy(type_description_msg)
+    for t in [hashable["type_description"], *hashable["referenced_type_descriptions"]]:
+        for f in t["fields"]:
+            f.pop("default_value", None)
+    text = json.dumps(
+        hashable,
+        skipkeys=False,
+        ensure_ascii=True,
+        check_circular=True,
+        allow_nan=False,
+        indent=None,
+        separators=(", ", ": "),
+        sort_keys=False,
+    )
+    return "RIHS01_" + hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _bundled_type_hash(full: str) -> str:
+    """The hash of a bundled type, its nested types' descriptions from their ``.json``."""
+    fields, referenced = [], {}
+    for fname, type_id, nested in _BUNDLED_FIELDS[full]:
+        field_type = {"type_id": type_id, "capacity": 0, "string_capacity": 0}
+        fields.append({"name": fname, "type": {**field_type, "nested_type_name": nested}})
+        if nested:
+            pkg, ns, name = _split(nested)
+            data = json.loads(_find(pkg, ns, name, ".json").read_text(encoding="utf-8"))
+            desc = data["type_description_msg"]
+            for t in [desc["type_description"], *desc["referenced_type_descriptions"]]:
+                referenced[t["type_name"]] = t
+    msg = {
+        "type_description": {"type_name": full, "fields": fields},
+        "referenced_type_descriptions": [referenced[k] for k in sorted(referenced)],
+    }
+    return rihs01(msg)
 
 
 @functools.cache
