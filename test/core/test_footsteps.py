@@ -6,11 +6,21 @@ import numpy as np
 import pytest
 import yaml
 
-from wpg_core.footsteps import (
-    SCENARIOS, Footstep, FootstepError, FootstepPlan, FootstepTable, apply_overrides,
-    leg_reach, load_footstep_table, plan_from_table, scenario_path, table_from_dict,
-    validate_plan)
 from wpg_core.config import PatternParams
+from wpg_core.footsteps import (
+    SCENARIOS,
+    Footstep,
+    FootstepError,
+    FootstepPlan,
+    FootstepTable,
+    apply_overrides,
+    leg_reach,
+    load_footstep_table,
+    plan_from_table,
+    scenario_path,
+    table_from_dict,
+    validate_plan,
+)
 
 Z_C = 0.27
 
@@ -34,15 +44,14 @@ def _refuse(rows, nao, match):
     return str(info.value)
 
 
-FORWARD = [[0.0, 0.1125, 0]] + [[0.05, -0.1125 if n % 2 == 0 else 0.1125, 0]
-                                for n in range(2, 11)]
+FORWARD = [[0.0, 0.1125, 0]] + [[0.05, -0.1125 if n % 2 == 0 else 0.1125, 0] for n in range(2, 11)]
 
 
 def test_table_file_reads_degrees_as_radians():
     table = load_footstep_table(scenario_path("curve"))
     assert table.steps.shape == (12, 3)
-    assert table.steps[0, 2] == pytest.approx(math.pi / 12)        # 15 deg
-    assert table.steps[5, 2] == pytest.approx(-math.pi / 12)       # -15 deg
+    assert table.steps[0, 2] == pytest.approx(math.pi / 12)  # 15 deg
+    assert table.steps[5, 2] == pytest.approx(-math.pi / 12)  # -15 deg
     np.testing.assert_allclose(table.landmark, [1.0, 1.0, 0.5])
     assert table.overrides == {}
 
@@ -74,10 +83,12 @@ def test_curve_composes_yaw():
     # dx = 0.05 * 0.9659258 + 0.1125 * 0.2588190 = 0.0774134
     # dy = 0.05 * 0.2588190 - 0.1125 * 0.9659258 = -0.0957257
     assert _pose(plan.steps[1]) == pytest.approx(
-        ("right", 0.1274134, 0.0167743, math.radians(25)), abs=1e-6)
+        ("right", 0.1274134, 0.0167743, math.radians(25)), abs=1e-6
+    )
     # headings: 15, 25, 40, 50, 50, 35, 25, 10, 0, 0, 0, 0 deg
     assert [math.degrees(f.theta) for f in plan.steps] == pytest.approx(
-        [15, 25, 40, 50, 50, 35, 25, 10, 0, 0, 0, 0])
+        [15, 25, 40, 50, 50, 35, 25, 10, 0, 0, 0, 0]
+    )
 
 
 def test_turn_by_hand():
@@ -85,7 +96,8 @@ def test_turn_by_hand():
     assert _pose(plan.steps[0]) == pytest.approx(("left", 0.0, 0.1125, math.radians(10)))
     # (0, 0.1125) + R(10 deg)(0, -0.1125) = (0.1125 sin 10, 0.1125 (1 - cos 10))
     assert _pose(plan.steps[1]) == pytest.approx(
-        ("right", 0.0195353, 0.0017091, math.radians(20)), abs=1e-6)
+        ("right", 0.0195353, 0.0017091, math.radians(20)), abs=1e-6
+    )
     assert math.degrees(plan.steps[-1].theta) == pytest.approx(100.0)
 
 
@@ -113,16 +125,18 @@ def test_se3_and_position():
 def test_leg_reach_by_hand(nao):
     # hips z_c - 0.085 above the floor, ankles 0.04511 above it, leg 0.1 + 0.10274
     h = 0.27 - 0.085 - 0.04511
-    assert leg_reach(nao, 0.27) == pytest.approx(math.sqrt(0.20274 ** 2 - h ** 2))
+    assert leg_reach(nao, 0.27) == pytest.approx(math.sqrt(0.20274**2 - h**2))
     assert leg_reach(nao, 0.27) == pytest.approx(0.14675, abs=1e-5)
     with pytest.raises(FootstepError, match="com_height"):
-        leg_reach(nao, 0.40)     # hips higher than the straight legs reach
+        leg_reach(nao, 0.40)  # hips higher than the straight legs reach
 
 
 def test_nan_refused(tmp_path):
     path = tmp_path / "bad.yaml"
-    path.write_text("steps:\n  - [0.0, 0.1125, 0]\n  - [0.05, -0.1125, 0]\n"
-                    "  - [0.05, 0.1125, 0]\n  - [.nan, -0.1125, 0]\n")
+    path.write_text(
+        "steps:\n  - [0.0, 0.1125, 0]\n  - [0.05, -0.1125, 0]\n"
+        "  - [0.05, 0.1125, 0]\n  - [.nan, -0.1125, 0]\n"
+    )
     assert math.isnan(yaml.safe_load(path.read_text())["steps"][3][0])
     with pytest.raises(FootstepError, match=r"step 4: sx = nan is not a finite number") as info:
         load_footstep_table(path)
@@ -149,20 +163,20 @@ def test_overrides_map_to_params():
 
 def test_long_step_refused(nao):
     rows = [list(r) for r in FORWARD]
-    rows[2][0] = 0.3                                  # 0.3 m forward on step 3
+    rows[2][0] = 0.3  # 0.3 m forward on step 3
     msg = _refuse(rows, nao, r"step 3: 0\.300 m from the support foot")
     assert "exceeds the leg reach 0.293 m" in msg
 
 
 def test_crossing_refused(nao):
     rows = [list(r) for r in FORWARD]
-    rows[1][1] = +0.1125                              # right foot placed left of the left foot
+    rows[1][1] = +0.1125  # right foot placed left of the left foot
     _refuse(rows, nao, r"step 2: the right foot would cross the left foot")
 
 
 def test_overlap_refused(nao):
     rows = [list(r) for r in FORWARD]
-    rows[1][1] = -0.05                                # feet 5 cm apart: soles 7.76 cm wide inside
+    rows[1][1] = -0.05  # feet 5 cm apart: soles 7.76 cm wide inside
     _refuse(rows, nao, r"step 2: the right foot would overlap the left foot")
 
 
@@ -176,8 +190,9 @@ def test_wrong_alternation_refused(nao):
     _refuse([[0.0, 0.1125, 0], [0.05, 0.1125, 0]], nao, "step 2: the right foot would cross")
     # in a plan given directly, the same foot twice
     plan = _plan("forward")
-    bad = FootstepPlan(initial=plan.initial,
-                       steps=[plan.steps[0], Footstep("left", 0.05, 0.1125, 0.0)])
+    bad = FootstepPlan(
+        initial=plan.initial, steps=[plan.steps[0], Footstep("left", 0.05, 0.1125, 0.0)]
+    )
     with pytest.raises(FootstepError, match="step 2: the left foot moves twice in a row"):
         validate_plan(bad, nao, Z_C)
 

@@ -14,17 +14,20 @@ def _zyx(yaw, pitch, roll=0.0):
     return Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_matrix()
 
 
-@pytest.mark.parametrize("landmark, yaw, pitch", [
-    ((1, 0, 0), 0.0, 0.0),                         # straight ahead
-    ((0, 1, 0), math.pi / 2, 0.0),                 # to the left
-    ((0, -2, 0), -math.pi / 2, 0.0),               # to the right
-    ((1, 0, 1), 0.0, -math.pi / 4),                # up at 45 deg: θ < 0 looks up
-    ((1, 0, -1), 0.0, math.pi / 4),                # down at 45 deg
-    ((0, 0, 1), 0.0, -math.pi / 2),                # straight up
-    ((-1, 0, 0), math.pi, 0.0),                    # behind (arctan alone gives 0)
-    ((-1, 1, 0), 3 * math.pi / 4, 0.0),            # behind on the left (arctan: -45 deg)
-    ((1, 2, 1), math.atan2(2, 1), -math.atan2(1, math.sqrt(5))),   # |d_y| > |d_x|: the seed's
-])                                                                 # √(dx² − dy²) is not real
+@pytest.mark.parametrize(
+    "landmark, yaw, pitch",
+    [
+        ((1, 0, 0), 0.0, 0.0),  # straight ahead
+        ((0, 1, 0), math.pi / 2, 0.0),  # to the left
+        ((0, -2, 0), -math.pi / 2, 0.0),  # to the right
+        ((1, 0, 1), 0.0, -math.pi / 4),  # up at 45 deg: θ < 0 looks up
+        ((1, 0, -1), 0.0, math.pi / 4),  # down at 45 deg
+        ((0, 0, 1), 0.0, -math.pi / 2),  # straight up
+        ((-1, 0, 0), math.pi, 0.0),  # behind (arctan alone gives 0)
+        ((-1, 1, 0), 3 * math.pi / 4, 0.0),  # behind on the left (arctan: -45 deg)
+        ((1, 2, 1), math.atan2(2, 1), -math.atan2(1, math.sqrt(5))),  # |d_y| > |d_x|: the seed's
+    ],
+)  # √(dx² − dy²) is not real
 def test_hand_cases(landmark, yaw, pitch):
     psi, theta = gaze_angles(np.zeros(3), np.array(landmark, dtype=float))
     assert psi == pytest.approx(yaw, abs=1e-15)
@@ -50,10 +53,11 @@ def test_error_zero_for_gaze_rotation(rng):
     for _ in range(20):
         head = rng.uniform([-0.5, -0.5, 0.3], [0.5, 0.5, 0.6])
         yaw, pitch = gaze_angles(head, landmark)
-        roll = rng.uniform(-math.pi, math.pi)       # φ is free
+        roll = rng.uniform(-math.pi, math.pi)  # φ is free
         assert gaze_error(_zyx(yaw, pitch, roll), head, landmark) < 1e-7
-        np.testing.assert_allclose(rotation_zyx(yaw, pitch, roll), _zyx(yaw, pitch, roll),
-                                   atol=1e-15)
+        np.testing.assert_allclose(
+            rotation_zyx(yaw, pitch, roll), _zyx(yaw, pitch, roll), atol=1e-15
+        )
 
 
 @pytest.mark.parametrize("axis", ["y", "z"])

@@ -19,10 +19,12 @@ from wpg_core.ik.tasks import support_polygon
 from wpg_core.model import NaoModel
 
 SOLVERS = ("qp", "nullspace")
-FEET0 = {"right": pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.0])),
-         "left": pin.SE3(np.eye(3), np.array([0.0, 0.1, 0.0]))}
-Z_C = 0.25      # a walking height with bent knees (0.27 is nearly straight-legged, see report)
-FAR = IKParams(velocity_dt=0.0)     # targets far from q0: no per-call joint velocity bound
+FEET0 = {
+    "right": pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.0])),
+    "left": pin.SE3(np.eye(3), np.array([0.0, 0.1, 0.0])),
+}
+Z_C = 0.25  # a walking height with bent knees (0.27 is nearly straight-legged, see report)
+FAR = IKParams(velocity_dt=0.0)  # targets far from q0: no per-call joint velocity bound
 
 
 # ---------------------------------------------------------------------------- helpers ---------
@@ -32,16 +34,22 @@ def fk(nao: NaoModel, q: np.ndarray) -> dict:
     pin.framesForwardKinematics(nao.model, data, q)
     com = pin.centerOfMass(nao.model, data, q)
     R = data.oMf[nao.frame_id["head"]].rotation
-    return {"com": com.copy(),
-            "right": data.oMf[nao.frame_id["r_sole"]].copy(),
-            "left": data.oMf[nao.frame_id["l_sole"]].copy(),
-            "gaze": (np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1, 1)))}
+    return {
+        "com": com.copy(),
+        "right": data.oMf[nao.frame_id["r_sole"]].copy(),
+        "left": data.oMf[nao.frame_id["l_sole"]].copy(),
+        "gaze": (np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1, 1))),
+    }
 
 
 def targets_of(nao, q, support="right") -> IKTargets:
     v = fk(nao, q)
-    return IKTargets(com=v["com"], support_side=support,
-                     feet={"right": v["right"], "left": v["left"]}, gaze=v["gaze"])
+    return IKTargets(
+        com=v["com"],
+        support_side=support,
+        feet={"right": v["right"], "left": v["left"]},
+        gaze=v["gaze"],
+    )
 
 
 def accuracy(nao, q, t: IKTargets) -> dict:
@@ -109,12 +117,13 @@ def test_random_reachable_targets_are_reached(nao, stance, solver, rng):
     trial = 0
     while trial < 4:
         q_goal = stance.copy()
-        q_goal[7:] = np.clip(q_goal[7:] + rng.uniform(-0.12, 0.12, nao.n_joints),
-                             nao.lower, nao.upper)
+        q_goal[7:] = np.clip(
+            q_goal[7:] + rng.uniform(-0.12, 0.12, nao.n_joints), nao.lower, nao.upper
+        )
         q_goal[nao.q_index("LHipYawPitch")] = q_goal[nao.q_index("RHipYawPitch")]
         q_goal[:3] += rng.uniform(-0.02, 0.02, 3)
         pin.forwardKinematics(nao.model, data, q_goal)
-        if sc.distances(data)[:4].min() < sc.d_i:     # legs too close: not reachable by the QP
+        if sc.distances(data)[:4].min() < sc.d_i:  # legs too close: not reachable by the QP
             continue
         trial += 1
         t = targets_of(nao, q_goal, support=("right", "left")[trial % 2])
@@ -137,13 +146,17 @@ def test_warm_started_walk_like_sequence_takes_few_iterations(nao, stance, solve
     lift = base.feet["left"]
     q = stance
     for k in range(60):
-        shift = min(k, 20) / 20.0                          # CoM: y 0.05 -> 0.01 (right sole)
+        shift = min(k, 20) / 20.0  # CoM: y 0.05 -> 0.01 (right sole)
         swing = np.clip((k - 20) / 40.0, 0.0, 1.0)
-        left = pin.SE3(lift.rotation, lift.translation
-                       + [0.03 * swing, 0.0, 0.02 * np.sin(np.pi * swing)])
-        t = IKTargets(com=base.com + [0.0, -0.04 * shift, 0.0], support_side="right",
-                      feet={"right": base.feet["right"], "left": left},
-                      gaze=(0.2 * np.sin(2 * np.pi * k / 60), 0.1))
+        left = pin.SE3(
+            lift.rotation, lift.translation + [0.03 * swing, 0.0, 0.02 * np.sin(np.pi * swing)]
+        )
+        t = IKTargets(
+            com=base.com + [0.0, -0.04 * shift, 0.0],
+            support_side="right",
+            feet={"right": base.feet["right"], "left": left},
+            gaze=(0.2 * np.sin(2 * np.pi * k / 60), 0.1),
+        )
         res = ik.solve(q, t)
         q = res.q
         assert res.converged and res.iterations <= 3, (k, res)
@@ -158,9 +171,12 @@ def _walk_like_targets(base, k):
     lift = base.feet["left"]
     u = 0.5 - 0.5 * np.cos(np.pi * min(k, 40) / 40.0)
     left = pin.SE3(lift.rotation, lift.translation + [0.03 * u, 0.0, 0.02 * np.sin(np.pi * u)])
-    return IKTargets(com=base.com + [0.0, -0.03 * u, 0.0], support_side="right",
-                     feet={"right": base.feet["right"], "left": left},
-                     gaze=(base.gaze[0] + 0.1 * np.sin(2 * np.pi * k / 60), base.gaze[1]))
+    return IKTargets(
+        com=base.com + [0.0, -0.03 * u, 0.0],
+        support_side="right",
+        feet={"right": base.feet["right"], "left": left},
+        gaze=(base.gaze[0] + 0.1 * np.sin(2 * np.pi * k / 60), base.gaze[1]),
+    )
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -215,10 +231,11 @@ def test_result_errors_are_the_task_errors_at_its_q(nao, stance, solver):
         e = res.errors
         assert abs(e["com"] - np.linalg.norm(v["com"] - t.com)) < 1e-12
         floating = "left" if t.support_side == "right" else "right"
-        for name, side in (("support_position", t.support_side),
-                           ("floating_position", floating)):
-            assert abs(e[name] - np.linalg.norm(v[side].translation
-                                                - t.feet[side].translation)) < 1e-12
+        for name, side in (("support_position", t.support_side), ("floating_position", floating)):
+            assert (
+                abs(e[name] - np.linalg.norm(v[side].translation - t.feet[side].translation))
+                < 1e-12
+            )
         dyaw = (t.gaze[0] - v["gaze"][0] + np.pi) % (2 * np.pi) - np.pi
         assert abs(e["gaze"] - np.hypot(dyaw, t.gaze[1] - v["gaze"][1])) < 1e-9
         assert abs(e["posture"] - np.linalg.norm(stance[7:] - res.q[7:])) < 1e-12
@@ -236,8 +253,9 @@ def test_frame_translation_of_any_frame_equals_forward_kinematics(nao, stance):
     for q in (res.q, other):
         pin.framesForwardKinematics(nao.model, data, q)
         for fid in range(nao.model.nframes):
-            assert np.allclose(ik.stack.frame_translation(q, fid), data.oMf[fid].translation,
-                               atol=1e-12)
+            assert np.allclose(
+                ik.stack.frame_translation(q, fid), data.oMf[fid].translation, atol=1e-12
+            )
 
 
 # ---------------------------------------------------------------------------- priorities ------
@@ -253,20 +271,25 @@ def test_lower_levels_never_change_the_higher_levels_step(nao, stance, solver, r
     linearised residual A_i x - e_i exactly as without them."""
     ik = PrioritizedIK(nao, solver=solver, posture=stance)
     base = targets_of(nao, stance)
-    com = base.com + [0.02, 0.01, -0.01]          # inside the support polygon throughout
+    com = base.com + [0.02, 0.01, -0.01]  # inside the support polygon throughout
     ref = IKTargets(com, "right", base.feet, base.gaze)
     x_ref = _step(ik, stance, ref)
     r_ref = ik.stack.A @ x_ref - ik.stack.e
-    far = {"right": base.feet["right"],
-           "left": pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, 0.5),
-                           base.feet["left"].translation + [0.1, 0.03, 0.0])}
-    cases = [(IKTargets(com, "right", far, base.gaze), slice(0, 9)),         # level 3 moved
-             (IKTargets(com, "right", base.feet, (1.5, -0.5)), slice(0, 15))]  # level 4 moved
+    far = {
+        "right": base.feet["right"],
+        "left": pin.SE3(
+            pin.utils.rpyToMatrix(0.0, 0.0, 0.5), base.feet["left"].translation + [0.1, 0.03, 0.0]
+        ),
+    }
+    cases = [
+        (IKTargets(com, "right", far, base.gaze), slice(0, 9)),  # level 3 moved
+        (IKTargets(com, "right", base.feet, (1.5, -0.5)), slice(0, 15)),
+    ]  # level 4 moved
     for t, kept in cases:
         x = _step(ik, stance, t)
         r = ik.stack.A @ x - ik.stack.e
         assert np.allclose(r[kept], r_ref[kept], atol=1e-9)
-        assert not np.allclose(x, x_ref, atol=1e-6)          # the lower level did act
+        assert not np.allclose(x, x_ref, atol=1e-6)  # the lower level did act
     # level 1 alone: every lower level removed (zero rows, zero posture error)
     ik.stack.set_targets(ref)
     ik.stack.update(stance, 1.0)
@@ -284,9 +307,9 @@ def test_higher_levels_are_met_when_a_lower_one_cannot_be(nao, stance, solver):
     ik = PrioritizedIK(nao, FAR, solver=solver, posture=stance)
     base = targets_of(nao, stance)
     far = pin.SE3(base.feet["left"].rotation, base.feet["left"].translation + [0, 0.25, 0.05])
-    over_right = base.com + [0.0, -0.03, 0.0]               # inside the right sole (eq. 3.12)
+    over_right = base.com + [0.0, -0.03, 0.0]  # inside the right sole (eq. 3.12)
     t = IKTargets(over_right, "right", {"right": base.feet["right"], "left": far}, base.gaze)
-    res = ik.solve(stance, t, gain=0.5, try_max=300)          # cold start: the seed's cvG
+    res = ik.solve(stance, t, gain=0.5, try_max=300)  # cold start: the seed's cvG
     acc = accuracy(nao, res.q, t)
     assert acc["com_mm"] <= 1.0 and acc["right_mm"] <= 1.0 and acc["right_deg"] <= 0.5
     assert acc["left_mm"] > 20.0
@@ -297,10 +320,17 @@ def test_higher_levels_are_met_when_a_lower_one_cannot_be(nao, stance, solver):
 def test_qp_and_nullspace_agree_without_active_inequalities(nao, stance):
     p = small_damping()
     base = targets_of(nao, stance)
-    t = IKTargets(base.com + [0.01, -0.01, -0.005], "left",
-                  {"right": pin.SE3(base.feet["right"].rotation,
-                                    base.feet["right"].translation + [0.01, -0.01, 0.0]),
-                   "left": base.feet["left"]}, (0.1, 0.05))
+    t = IKTargets(
+        base.com + [0.01, -0.01, -0.005],
+        "left",
+        {
+            "right": pin.SE3(
+                base.feet["right"].rotation, base.feet["right"].translation + [0.01, -0.01, 0.0]
+            ),
+            "left": base.feet["left"],
+        },
+        (0.1, 0.05),
+    )
     iks = {s: PrioritizedIK(nao, p, solver=s, posture=stance) for s in SOLVERS}
     x = {s: _step(ik, stance, t) for s, ik in iks.items()}
     assert np.abs(x["qp"] - x["nullspace"]).max() < 1e-6
@@ -329,20 +359,20 @@ def test_knee_stops_at_its_limit(nao, stance, solver):
     ik = PrioritizedIK(nao, solver=solver, posture=stance)
     base = targets_of(nao, stance)
     left = pin.SE3(base.feet["left"].rotation, base.feet["left"].translation + [0, 0, -0.06])
-    over_right = base.com + [0.0, -0.03, 0.0]               # inside the right sole (eq. 3.12)
+    over_right = base.com + [0.0, -0.03, 0.0]  # inside the right sole (eq. 3.12)
     t = IKTargets(over_right, "right", {"right": base.feet["right"], "left": left}, base.gaze)
     knee = nao.q_index("LKneePitch")
     q = stance
     lowest = np.inf
-    for res in iterates(ik, q, t, 60, gain=0.5):             # far target: the seed's cvG
-        assert_within_limits(nao, res.q)                     # never past the limit (0)
+    for res in iterates(ik, q, t, 60, gain=0.5):  # far target: the seed's cvG
+        assert_within_limits(nao, res.q)  # never past the limit (0)
         q = res.q
         lowest = min(lowest, q[knee])
     # it comes to the limit and stays there (within 60 steps it reaches 0 exactly or, in some
     # runs, stops 7 mrad short: the binding QP is not bit-reproducible run to run, see README)
     assert lowest < 1e-2 and q[knee] < 0.01
     assert not ik.solve(q, t, gain=0.5).converged
-    acc = accuracy(nao, q, t)                       # levels 1-2 still met (strict priority)
+    acc = accuracy(nao, q, t)  # levels 1-2 still met (strict priority)
     assert acc["com_mm"] <= 1.0 and acc["right_mm"] <= 1.0
 
 
@@ -352,8 +382,9 @@ def test_links_closing_in_keep_the_security_distance(nao, stance):
     ik = PrioritizedIK(nao, p, solver="qp", posture=stance)
     base = targets_of(nao, stance)
     inside = pin.SE3(base.feet["left"].rotation, base.feet["right"].translation + [0, 0.02, 0])
-    t = IKTargets(base.com + [0, -0.03, 0], "right", {"right": base.feet["right"],
-                                                      "left": inside}, base.gaze)
+    t = IKTargets(
+        base.com + [0, -0.03, 0], "right", {"right": base.feet["right"], "left": inside}, base.gaze
+    )
     sc = SelfCollision(nao, p.collision_security, p.collision_influence, p.collision_gain)
     data = nao.model.createData()
     q = stance
@@ -364,12 +395,12 @@ def test_links_closing_in_keep_the_security_distance(nao, stance):
         assert_within_limits(nao, q)
     pin.forwardKinematics(nao.model, data, q)
     feet = sc.pair_names.index(("RFoot", "LFoot"))
-    assert sc.distances(data)[feet] < p.collision_influence      # it did close in
-    assert accuracy(nao, q, t)["right_mm"] <= 1.0                 # support foot kept
+    assert sc.distances(data)[feet] < p.collision_influence  # it did close in
+    assert accuracy(nao, q, t)["right_mm"] <= 1.0  # support foot kept
 
 
 def test_collision_rows_are_the_distance_derivative(nao, stance, rng):
-    sc = SelfCollision(nao, 0.03, 0.2, 0.005)        # large d_i: every pair gives a row
+    sc = SelfCollision(nao, 0.03, 0.2, 0.005)  # large d_i: every pair gives a row
     model, data = nao.model, nao.model.createData()
     pin.computeJointJacobians(model, data, stance)
     d0 = sc.distances(data)
@@ -379,7 +410,7 @@ def test_collision_rows_are_the_distance_derivative(nao, stance, rng):
     data2 = model.createData()
     pin.forwardKinematics(model, data2, pin.integrate(model, stance, v))
     dd = sc.distances(data2) - d0
-    assert np.allclose(dd[near], -(C @ v), atol=1e-10)            # eq. 3.9: -n^T J x = -d_dot
+    assert np.allclose(dd[near], -(C @ v), atol=1e-10)  # eq. 3.9: -n^T J x = -d_dot
 
 
 def test_static_balance_pulls_an_outside_com_back(nao, stance):
@@ -394,20 +425,21 @@ def test_static_balance_pulls_an_outside_com_back(nao, stance):
     com = fk(nao, res.q)["com"]
     outside = (N @ com[:2] - h).max()
     assert outside < 0.03 - 0.005
-    free = PrioritizedIK(nao, dataclasses.replace(IKParams(), contact_height=-1.0), "qp",
-                         posture=stance).solve(stance, t, try_max=100)
-    assert np.linalg.norm(fk(nao, free.q)["com"] - t.com) < 1e-3    # without eq. 3.12: reached
+    free = PrioritizedIK(
+        nao, dataclasses.replace(IKParams(), contact_height=-1.0), "qp", posture=stance
+    ).solve(stance, t, try_max=100)
+    assert np.linalg.norm(fk(nao, free.q)["com"] - t.com) < 1e-3  # without eq. 3.12: reached
 
 
 def test_support_polygon_of_two_flat_soles(nao):
     N, h = support_polygon(nao, FEET0, 1e-3, 0.0)
-    assert len(h) == 4                              # two aligned rectangles: one rectangle
+    assert len(h) == 4  # two aligned rectangles: one rectangle
     inside = np.array([[0.0, 0.05], [0.1, 0.0], [-0.04, 0.12]])
     assert np.all(inside @ N.T <= h + 1e-12)
     assert np.any(np.array([0.0, 0.2]) @ N.T > h)
     lifted = {"right": FEET0["right"], "left": pin.SE3(np.eye(3), np.array([0, 0.1, 0.02]))}
     N1, h1 = support_polygon(nao, lifted, 1e-3, 0.005)
-    assert np.any(np.array([0.0, 0.05]) @ N1.T > h1)   # single support: midpoint outside
+    assert np.any(np.array([0.0, 0.05]) @ N1.T > h1)  # single support: midpoint outside
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -420,7 +452,7 @@ def test_one_sample_moves_no_joint_faster_than_its_velocity_limit(nao, stance, s
     res = ik.solve(stance, t)
     moved = np.abs(res.q[7:] - stance[7:])
     assert np.all(moved <= nao.velocity_limit * p.velocity_dt + 1e-9)
-    assert moved.max() > 0.5 * (nao.velocity_limit * p.velocity_dt).min()   # it did push
+    assert moved.max() > 0.5 * (nao.velocity_limit * p.velocity_dt).min()  # it did push
     assert not res.converged
     assert_within_limits(nao, res.q)
 
@@ -431,16 +463,21 @@ def test_hip_coupling_holds_exactly_at_every_iteration(nao, stance, solver, rng)
     assert nao.couple_hip_yaw_pitch
     ik = PrioritizedIK(nao, solver=solver, posture=stance)
     base = targets_of(nao, stance)
-    yawed = pin.SE3(pin.utils.rpyToMatrix(0, 0, 0.3), base.feet["left"].translation + [0.02, 0.01,
-                                                                                       0.01])
-    t = IKTargets(base.com + [0.01, 0.0, 0.0], "right", {"right": base.feet["right"],
-                                                         "left": yawed}, (0.2, 0.0))
+    yawed = pin.SE3(
+        pin.utils.rpyToMatrix(0, 0, 0.3), base.feet["left"].translation + [0.02, 0.01, 0.01]
+    )
+    t = IKTargets(
+        base.com + [0.01, 0.0, 0.0],
+        "right",
+        {"right": base.feet["right"], "left": yawed},
+        (0.2, 0.0),
+    )
     l, r = nao.q_index("LHipYawPitch"), nao.q_index("RHipYawPitch")
     q = stance
     for res in iterates(ik, q, t, 25):
         assert res.q[l] == res.q[r]
         q = res.q
-    assert q[l] != stance[l]                                # the hips did move
+    assert q[l] != stance[l]  # the hips did move
     assert accuracy(nao, q, t)["left_deg"] < 0.5
 
 
@@ -472,14 +509,19 @@ def test_straight_singular_knees_give_finite_steps(nao, solver):
             q[nao.q_index(side + joint)] = value
     ik = PrioritizedIK(nao, FAR, solver=solver, posture=q)
     v = fk(nao, q)
-    for dz in (0.0, -0.01, 0.03):                  # stay, crouch, stretch beyond reach
-        t = IKTargets(v["com"] + [0.0, 0.0, dz], "right",
-                      {"right": v["right"], "left": v["left"]}, v["gaze"])
+    for dz in (0.0, -0.01, 0.03):  # stay, crouch, stretch beyond reach
+        t = IKTargets(
+            v["com"] + [0.0, 0.0, dz], "right", {"right": v["right"], "left": v["left"]}, v["gaze"]
+        )
         res = ik.solve(q, t, try_max=50)
         assert_within_limits(nao, res.q)
         assert all(np.isfinite(x) for x in res.errors.values())
-    crouch = ik.solve(q, IKTargets(v["com"] - [0, 0, 0.01], "right",
-                                   {"right": v["right"], "left": v["left"]}, v["gaze"]))
+    crouch = ik.solve(
+        q,
+        IKTargets(
+            v["com"] - [0, 0, 0.01], "right", {"right": v["right"], "left": v["left"]}, v["gaze"]
+        ),
+    )
     assert crouch.converged
 
 

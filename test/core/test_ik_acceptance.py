@@ -17,7 +17,7 @@ ACC = Accuracy(position=1e-3, orientation=0.0087, gaze=0.0175)
 
 def result(joints=None, converged=True, errors=None):
     q = np.zeros(29)
-    q[6] = 1.0                                   # identity base quaternion
+    q[6] = 1.0  # identity base quaternion
     q[7:] = np.clip(0.0, NAO.lower, NAO.upper) if joints is None else joints
     return SimpleNamespace(q=q, converged=converged, iterations=3, errors=errors or {})
 
@@ -36,13 +36,16 @@ def test_non_finite_and_out_of_limit_results_are_refused():
     assert solution_fault(NAO, result(joints), ACC).endswith("limits of RKneePitch")
 
 
-@pytest.mark.parametrize("errors, usable", [
-    ({"com": 0.9e-3, "r_sole orientation": 0.008, "gaze": 0.017, "posture": 9.0}, True),
-    ({"com": 1.1e-3}, False),                     # 1.1 mm > 1 mm
-    ({"l_sole orientation": 0.0088}, False),      # > 0.5 deg
-    ({"gaze": 0.018}, False),                     # > 1 deg
-    ({"com": float("nan")}, False),               # NaN is not within anything
-])
+@pytest.mark.parametrize(
+    "errors, usable",
+    [
+        ({"com": 0.9e-3, "r_sole orientation": 0.008, "gaze": 0.017, "posture": 9.0}, True),
+        ({"com": 1.1e-3}, False),  # 1.1 mm > 1 mm
+        ({"l_sole orientation": 0.0088}, False),  # > 0.5 deg
+        ({"gaze": 0.018}, False),  # > 1 deg
+        ({"com": float("nan")}, False),  # NaN is not within anything
+    ],
+)
 def test_a_near_miss_is_used_within_the_accuracy_targets(errors, usable):
     fault = solution_fault(NAO, result(converged=False, errors=errors), ACC)
     assert (fault is None) == usable

@@ -9,7 +9,7 @@ import pytest
 from wpg_core import kinematics as kin
 
 FRAMES = ("r_sole", "l_sole", "head", "base", "RForeArm")
-H = 1e-6        # finite-difference step; central error O(H²) ~ 1e-12, round-off ~ 1e-10
+H = 1e-6  # finite-difference step; central error O(H²) ~ 1e-12, round-off ~ 1e-10
 ATOL = 1e-8
 
 
@@ -44,9 +44,15 @@ def random_q(rng, nao):
 
 
 def random_q_mm(rng, nao):
-    return np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-np.pi, np.pi, 1),
-                           rng.uniform(-1.2, 1.2, 1), rng.uniform(-np.pi, np.pi, 1),
-                           rng.uniform(nao.lower, nao.upper)])
+    return np.concatenate(
+        [
+            rng.uniform(-1, 1, 3),
+            rng.uniform(-np.pi, np.pi, 1),
+            rng.uniform(-1.2, 1.2, 1),
+            rng.uniform(-np.pi, np.pi, 1),
+            rng.uniform(nao.lower, nao.upper),
+        ]
+    )
 
 
 def pose(nao, q, frame):
@@ -57,8 +63,13 @@ def pose(nao, q, frame):
 
 def angles(R):
     """(ψ, θ, φ) of R = Rz Ry Rx read off eq. 2.9 (r31 = -sθ, r21/r11 = tψ, r32/r33 = tφ)."""
-    return np.array([np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1, 1)),
-                     np.arctan2(R[2, 1], R[2, 2])])
+    return np.array(
+        [
+            np.arctan2(R[1, 0], R[0, 0]),
+            -np.arcsin(np.clip(R[2, 0], -1, 1)),
+            np.arctan2(R[2, 1], R[2, 2]),
+        ]
+    )
 
 
 def wrap(a):
@@ -115,8 +126,9 @@ class OnEuler:
 # -- Euler angles ------------------------------------------------------------------------
 def test_euler_matrix_is_eq_2_9(rng):
     for psi, theta, phi in rng.uniform(-3, 3, (20, 3)):
-        np.testing.assert_allclose(kin.euler_zyx_matrix(psi, theta, phi), zyx(psi, theta, phi),
-                                   atol=1e-15)
+        np.testing.assert_allclose(
+            kin.euler_zyx_matrix(psi, theta, phi), zyx(psi, theta, phi), atol=1e-15
+        )
 
 
 def test_euler_round_trip(rng):
@@ -163,8 +175,9 @@ def test_geometric_jacobian_joint_columns_eq_2_26(nao, rng):
             continue
         M = data.oMi[model.getJointId(b.joint)]
         Z = M.rotation @ b.axis
-        np.testing.assert_allclose(col, np.concatenate([np.cross(Z, p_c - M.translation), Z]),
-                                   atol=1e-14)
+        np.testing.assert_allclose(
+            col, np.concatenate([np.cross(Z, p_c - M.translation), Z]), atol=1e-14
+        )
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -183,8 +196,13 @@ def test_mobile_base_geometric_jacobian_finite_differences(nao, rng, frame):
     np.testing.assert_allclose(J, fd_geometric(nao, q_mm, frame, OnEuler()), atol=ATOL)
     # eq. 2.46 block structure: J_vB = I, J_ωB = B(α_B), -[p_c - p_B]^ J_ωB
     p_c, _ = pose(nao, q, frame)
-    B = np.column_stack([[0, 0, 1], Rz(q_mm[3]) @ [0, 1, 0],                 # eq. 2.34
-                         Rz(q_mm[3]) @ Ry(q_mm[4]) @ Rx(q_mm[5]) @ [1, 0, 0]])
+    B = np.column_stack(
+        [
+            [0, 0, 1],
+            Rz(q_mm[3]) @ [0, 1, 0],  # eq. 2.34
+            Rz(q_mm[3]) @ Ry(q_mm[4]) @ Rx(q_mm[5]) @ [1, 0, 0],
+        ]
+    )
     np.testing.assert_allclose(J[:3, :3], np.eye(3), atol=1e-14)
     np.testing.assert_allclose(J[3:, :3], 0.0, atol=1e-14)
     np.testing.assert_allclose(J[3:, 3:6], B, atol=1e-14)
@@ -197,7 +215,7 @@ def test_mobile_base_analytical_jacobian_finite_differences(nao, rng, frame):
     q_mm = random_q_mm(rng, nao)
     J = kin.mobile_base_analytical_jacobian(nao.model, nao.data, q_from_mm(q_mm), frame)
     np.testing.assert_allclose(J, fd_analytical(nao, q_mm, frame, OnEuler()), atol=1e-7)
-    if frame == "base":      # the base's own Euler rates are the q_mm entries themselves
+    if frame == "base":  # the base's own Euler rates are the q_mm entries themselves
         np.testing.assert_allclose(J[:, :6], np.eye(6), atol=1e-12)
 
 
@@ -206,37 +224,44 @@ def test_q_mm_conversions(nao, rng):
         q_mm = random_q_mm(rng, nao)
         q = q_from_mm(q_mm)
         np.testing.assert_allclose(kin.q_mm_from_configuration(q), q_mm, atol=1e-12)
-        np.testing.assert_allclose(pin.difference(nao.model, kin.configuration_from_q_mm(q_mm), q),
-                                   0.0, atol=1e-12)
+        np.testing.assert_allclose(
+            pin.difference(nao.model, kin.configuration_from_q_mm(q_mm), q), 0.0, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_analytical_jacobian_raises_at_gimbal_lock(nao, rng, sign):
     q_mm = random_q_mm(rng, nao)
-    q_mm[4] = sign * np.pi / 2                 # base pitch θ = ±π/2
+    q_mm[4] = sign * np.pi / 2  # base pitch θ = ±π/2
     q = q_from_mm(q_mm)
     for fn in (kin.analytical_jacobian, kin.mobile_base_analytical_jacobian):
         with pytest.raises(kin.SingularityError, match="theta"):
             fn(nao.model, nao.data, q, "base")
     assert issubclass(kin.SingularityError, ValueError)
-    q_mm[4] = sign * (np.pi / 2 - 1e-3)        # near, |cos θ| ~ 1e-3: fine by default ...
+    q_mm[4] = sign * (np.pi / 2 - 1e-3)  # near, |cos θ| ~ 1e-3: fine by default ...
     q = q_from_mm(q_mm)
     assert np.all(np.isfinite(kin.analytical_jacobian(nao.model, nao.data, q, "base")))
     with pytest.raises(kin.SingularityError):  # ... but not with a wider tolerance
         kin.analytical_jacobian(nao.model, nao.data, q, "base", tol=1e-2)
     # the geometric ones do not care
-    assert np.all(np.isfinite(kin.mobile_base_geometric_jacobian(nao.model, nao.data,
-                                                                  q_from_mm(q_mm), "base")))
+    assert np.all(
+        np.isfinite(
+            kin.mobile_base_geometric_jacobian(nao.model, nao.data, q_from_mm(q_mm), "base")
+        )
+    )
 
 
 def test_frames_by_name_or_id(nao, rng):
     q = random_q(rng, nao)
     fid = nao.model.getFrameId("head")
-    np.testing.assert_array_equal(kin.geometric_jacobian(nao.model, nao.data, q, fid),
-                                  kin.geometric_jacobian(nao.model, nao.data, q, "head"))
+    np.testing.assert_array_equal(
+        kin.geometric_jacobian(nao.model, nao.data, q, fid),
+        kin.geometric_jacobian(nao.model, nao.data, q, "head"),
+    )
     kin.forward_kinematics(nao.model, nao.data, q)
     assert kin.frame_pose(nao.model, nao.data, fid).isApprox(
-        kin.frame_pose(nao.model, nao.data, "head"))
+        kin.frame_pose(nao.model, nao.data, "head")
+    )
     with pytest.raises(ValueError, match="unknown frame"):
         kin.geometric_jacobian(nao.model, nao.data, q, "no_such_frame")
 
@@ -250,8 +275,9 @@ def test_com_jacobian_finite_differences(nao, rng):
     np.testing.assert_allclose(kin.com_jacobian(model, data, q), fd, atol=ATOL)
     q_mm = random_q_mm(rng, nao)
     fd = fd_columns(lambda i, h: kin.com(model, data, q_from_mm(q_mm + h * np.eye(28)[i])), 28)
-    np.testing.assert_allclose(kin.mobile_base_com_jacobian(model, data, q_from_mm(q_mm)), fd,
-                               atol=ATOL)
+    np.testing.assert_allclose(
+        kin.mobile_base_com_jacobian(model, data, q_from_mm(q_mm)), fd, atol=ATOL
+    )
 
 
 def body_states(nao, q):
@@ -268,16 +294,18 @@ def test_momentum_of_a_rigid_motion(nao, rng):
     model, data = nao.model, nao.data
     for _ in range(5):
         q = random_q(rng, nao)
-        v = np.concatenate([rng.normal(size=6), np.zeros(22)])   # joints fixed, base twist
+        v = np.concatenate([rng.normal(size=6), np.zeros(22)])  # joints fixed, base twist
         R_B = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
-        p_dot, omega = R_B @ v[:3], R_B @ v[3:6]                # world velocity of the base
+        p_dot, omega = R_B @ v[:3], R_B @ v[3:6]  # world velocity of the base
         bodies = body_states(nao, q)
         M = sum(m for m, *_ in bodies)
         c = sum(m * cj for m, cj, *_ in bodies) / M
         v_com = p_dot + np.cross(omega, c - q[:3])
-        I_total = sum(R @ I @ R.T + m * (np.dot(cj - c, cj - c) * np.eye(3)
-                                         - np.outer(cj - c, cj - c))      # parallel axes
-                      for m, cj, R, I in bodies)
+        I_total = sum(
+            R @ I @ R.T
+            + m * (np.dot(cj - c, cj - c) * np.eye(3) - np.outer(cj - c, cj - c))  # parallel axes
+            for m, cj, R, I in bodies
+        )
         P, L = kin.momentum(model, data, q, v)
         np.testing.assert_allclose(P, M * v_com, atol=1e-12)
         np.testing.assert_allclose(L - np.cross(c, P), I_total @ omega, atol=1e-12)  # about CoM
@@ -295,8 +323,8 @@ def test_momentum_eq_2_84_to_2_86(nao, rng):
     for (m, c1, R1, I), (_, c0, R0, _), (_, c, R, _) in zip(plus, minus, body_states(nao, q)):
         c_dot = (c1 - c0) / (2 * H)
         omega = pin.log3(R1 @ R0.T) / (2 * H)
-        P += m * c_dot                                          # eq. 2.84
-        L += np.cross(c, m * c_dot) + R @ I @ R.T @ omega       # eq. 2.85-2.86
+        P += m * c_dot  # eq. 2.84
+        L += np.cross(c, m * c_dot) + R @ I @ R.T @ omega  # eq. 2.85-2.86
     P_got, L_got = kin.momentum(model, data, q, v)
     np.testing.assert_allclose(P_got, P, atol=1e-8)
     np.testing.assert_allclose(L_got, L, atol=1e-8)

@@ -21,7 +21,8 @@ CONTRACT_JOINTS = (
     "RHipYawPitch RHipRoll RHipPitch RKneePitch RAnklePitch RAnkleRoll "
     "LHipYawPitch LHipRoll LHipPitch LKneePitch LAnklePitch LAnkleRoll "
     "HeadYaw HeadPitch RShoulderPitch RShoulderRoll RElbowYaw RElbowRoll "
-    "LShoulderPitch LShoulderRoll LElbowYaw LElbowRoll").split()
+    "LShoulderPitch LShoulderRoll LElbowYaw LElbowRoll"
+).split()
 
 
 @pytest.fixture(scope="module")
@@ -43,10 +44,13 @@ def rodrigues(a, q):
 
 def quat_to_matrix(x, y, z, w):
     """Unit quaternion (x, y, z, w) to a rotation matrix (textbook formula)."""
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def reference_fk(raw, p1, R1, joints):
@@ -56,8 +60,10 @@ def reference_fk(raw, p1, R1, joints):
         p_i, R_i = poses[b["mother"]]
         a = np.asarray(b["axis"], float)
         q_j = joints[b["id"] - 2]
-        poses[b["id"]] = (p_i + R_i @ np.asarray(b["position"], float),          # eq. 2.13
-                          R_i @ rodrigues(a / np.linalg.norm(a), q_j))          # eq. 2.14
+        poses[b["id"]] = (
+            p_i + R_i @ np.asarray(b["position"], float),  # eq. 2.13
+            R_i @ rodrigues(a / np.linalg.norm(a), q_j),
+        )  # eq. 2.14
     return poses
 
 
@@ -84,8 +90,9 @@ def test_joint_names_and_order(nao):
 def test_forward_kinematics_matches_alg_2_1(nao, raw, rng):
     model, data = nao.model, nao.data
     body_frames = {b["id"]: ("base" if b["joint"] is None else b["name"]) for b in raw["bodies"]}
-    extra = {name: (f["body"], np.asarray(f["placement"], float))
-             for name, f in raw["frames"].items()}
+    extra = {
+        name: (f["body"], np.asarray(f["placement"], float)) for name, f in raw["frames"].items()
+    }
     assert set(extra) == {"r_sole", "l_sole", "head"}
     for _ in range(20):
         p, quat, joints = random_state(rng)
@@ -99,8 +106,12 @@ def test_forward_kinematics_matches_alg_2_1(nao, raw, rng):
         for name, (body, placement) in extra.items():
             p_j, R_j = ref[body]
             oMf = data.oMf[model.getFrameId(name)]
-            np.testing.assert_allclose(oMf.translation, p_j + R_j @ placement,     # eq. 2.15
-                                       atol=1e-12, rtol=0)
+            np.testing.assert_allclose(
+                oMf.translation,
+                p_j + R_j @ placement,  # eq. 2.15
+                atol=1e-12,
+                rtol=0,
+            )
             np.testing.assert_allclose(oMf.rotation, R_j, atol=1e-12, rtol=0)
 
 
@@ -109,8 +120,13 @@ def test_whole_body_com_matches_eq_2_82(nao, raw, rng):
     for _ in range(10):
         p, quat, joints = random_state(rng)
         ref = reference_fk(raw, p, quat_to_matrix(*quat), joints)
-        c = sum(b["mass"] * (ref[b["id"]][0] + ref[b["id"]][1] @ np.asarray(b["com"], float))
-                for b in raw["bodies"]) / masses.sum()
+        c = (
+            sum(
+                b["mass"] * (ref[b["id"]][0] + ref[b["id"]][1] @ np.asarray(b["com"], float))
+                for b in raw["bodies"]
+            )
+            / masses.sum()
+        )
         got = pin.centerOfMass(nao.model, nao.data, np.concatenate([p, quat, joints]))
         np.testing.assert_allclose(got, c, atol=1e-12, rtol=0)
 
@@ -124,14 +140,18 @@ def test_total_mass_is_the_sum_of_the_table(nao):
 
 
 def test_sole_height_in_zero_configuration(nao):
-    q = pin.neutral(nao.model)                       # base at the origin, all joints zero
+    q = pin.neutral(nao.model)  # base at the origin, all joints zero
     pin.framesForwardKinematics(nao.model, nao.data, q)
     # hip 0.085 + thigh 0.1 + tibia 0.10274 + foot 0.04511 = 0.33285 m under the base
     for name, y in (("r_sole", -0.05), ("l_sole", 0.05)):
-        np.testing.assert_allclose(nao.data.oMf[nao.model.getFrameId(name)].translation,
-                                   [0.0, y, -0.33285], atol=1e-15)
-    np.testing.assert_allclose(nao.data.oMf[nao.model.getFrameId("head")].translation,
-                               [0.0, 0.0, 0.1265 + 0.04], atol=1e-15)
+        np.testing.assert_allclose(
+            nao.data.oMf[nao.model.getFrameId(name)].translation, [0.0, y, -0.33285], atol=1e-15
+        )
+    np.testing.assert_allclose(
+        nao.data.oMf[nao.model.getFrameId("head")].translation,
+        [0.0, 0.0, 0.1265 + 0.04],
+        atol=1e-15,
+    )
 
 
 def test_inertias_symmetric_positive_definite(nao):
@@ -144,10 +164,20 @@ def test_inertias_symmetric_positive_definite(nao):
 
 def test_limits_are_intervals(nao):
     lo, hi = nao.model.lowerPositionLimit, nao.model.upperPositionLimit
-    seed = {"RKneePitch": (0, 130), "LKneePitch": (0, 130), "RHipRoll": (-45, 25),
-            "RHipPitch": (-100, 25), "RAnklePitch": (-75, 45), "RAnkleRoll": (-25, 45),
-            "HeadPitch": (-45, 45), "RShoulderRoll": (-95, 0), "LShoulderRoll": (0, 95),
-            "RElbowRoll": (0, 90), "LElbowRoll": (-90, 0), "HeadYaw": (-120, 120)}
+    seed = {
+        "RKneePitch": (0, 130),
+        "LKneePitch": (0, 130),
+        "RHipRoll": (-45, 25),
+        "RHipPitch": (-100, 25),
+        "RAnklePitch": (-75, 45),
+        "RAnkleRoll": (-25, 45),
+        "HeadPitch": (-45, 45),
+        "RShoulderRoll": (-95, 0),
+        "LShoulderRoll": (0, 95),
+        "RElbowRoll": (0, 90),
+        "LElbowRoll": (-90, 0),
+        "HeadYaw": (-120, 120),
+    }
     for name, (a, b) in seed.items():
         i = nao.q_index(name)
         assert (lo[i], hi[i]) == pytest.approx(np.deg2rad([a, b]), abs=1e-15)
@@ -160,19 +190,23 @@ def _bad_yaml(tmp_path, raw, body_id, key, value):
     bad = copy.deepcopy(raw)
     bad["bodies"][body_id - 1][key] = value
     path = tmp_path / "bad.yaml"
-    path.write_text(yaml.dump(bad, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper)),
-                    encoding="utf-8")
+    path.write_text(
+        yaml.dump(bad, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper)), encoding="utf-8"
+    )
     return path
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("axis", [0.0, 1.0, 1.0], "unit vector"),
-    ("mass", float("nan"), "mass"),
-    ("mass", -1.0, "mass"),
-    ("limits_deg", [130, 0], "lower < upper"),          # swapped
-    ("com", [0.0, float("nan"), 0.0], "com"),
-    ("inertia", [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "positive definite"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("axis", [0.0, 1.0, 1.0], "unit vector"),
+        ("mass", float("nan"), "mass"),
+        ("mass", -1.0, "mass"),
+        ("limits_deg", [130, 0], "lower < upper"),  # swapped
+        ("com", [0.0, float("nan"), 0.0], "com"),
+        ("inertia", [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "positive definite"),
+    ],
+)
 def test_bad_yaml_raises_model_error(tmp_path, raw, key, value, message):
     path = _bad_yaml(tmp_path, raw, 5, key, value)
     with pytest.raises(ModelError, match=message):

@@ -18,8 +18,9 @@ def test_zmp_window_equals_the_samples_across_idle_walk_and_end():
     schedule = WalkSchedule(params, initial_stance())
     n = params.preview.horizon + 1
     assert np.array_equal(schedule.zmp_window(0, n), _window_by_samples(schedule, 0, n))
-    plan = plan_from_table(FootstepTable(steps=STEPS, landmark=np.zeros(3), overrides={},
-                                         source="test"))
+    plan = plan_from_table(
+        FootstepTable(steps=STEPS, landmark=np.zeros(3), overrides={}, source="test")
+    )
     start = 50
     schedule.set_plan(plan, start, 0)
     end = schedule.walk.end

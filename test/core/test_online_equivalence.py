@@ -16,7 +16,7 @@ from wpg_testing.walks import LANDMARK, SHORT, short_table
 
 def test_online_core_equals_offline(nao, offline):
     params = load_pattern_params()
-    start, extra = 230, 40                       # the plan starts after 230 standing samples
+    start, extra = 230, 40  # the plan starts after 230 standing samples
     online = OnlinePattern(params, nao.gravity, initial_stance())
     stance = initial_stance()
     feet = {s: np.array([stance[s].x, stance[s].y, 0.0, stance[s].theta]) for s in stance}
@@ -37,8 +37,7 @@ def test_online_core_equals_offline(nao, offline):
             for j, z in zmp1.add(s.targets.k, joints=res.q[7:], base=res.q[:7]):
                 online.add_zmp_real1(j, z)
         s2 = online.next_stage2()
-        q2[s2.targets.k] = streams[1].solve(s2.com, s2.targets.support, s2.targets.feet,
-                                            LANDMARK).q
+        q2[s2.targets.k] = streams[1].solve(s2.com, s2.targets.support, s2.targets.feet, LANDMARK).q
     on1 = np.array([q1[start + i] for i in range(K)])
     on2 = np.array([q2[start + i] for i in range(K)])
     assert np.abs(on1 - offline.stages[0].q).max() < 1e-9

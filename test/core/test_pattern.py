@@ -13,14 +13,16 @@ from wpg_core.footsteps import FootstepTable
 from wpg_core.pattern import PatternGenerator
 from wpg_core.zmp_reference import signed_distance_to_polygon, support_polygon
 
-SHORT_FORWARD = np.array([[0.0, 0.1125, 0.0], [0.05, -0.1125, 0.0], [0.05, 0.1125, 0.0],
-                          [0.05, -0.1125, 0.0]])
+SHORT_FORWARD = np.array(
+    [[0.0, 0.1125, 0.0], [0.05, -0.1125, 0.0], [0.05, 0.1125, 0.0], [0.05, -0.1125, 0.0]]
+)
 LANDMARK = np.array([1.0, 1.0, 0.5])
 
 
 def _table(steps):
-    return FootstepTable(steps=np.asarray(steps, dtype=float), landmark=LANDMARK, overrides={},
-                         source="test")
+    return FootstepTable(
+        steps=np.asarray(steps, dtype=float), landmark=LANDMARK, overrides={}, source="test"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +35,7 @@ def walk(nao):
 def _rnea_zmp(model, data, q, v, a):
     """ZMP from the total contact wrench = the base wrench of inverse dynamics (independent)."""
     tau = pin.rnea(model, data, q, v, a)
-    base = pin.XYZQUATToSE3(q[:7])          # the free-flyer's pose is q[:7]
+    base = pin.XYZQUATToSE3(q[:7])  # the free-flyer's pose is q[:7]
     f_local, n_local = tau[:3], tau[3:6]
     f = base.rotation @ f_local
     n_origin = base.rotation @ n_local + np.cross(base.translation, f)  # moment about origin
@@ -60,6 +62,7 @@ def test_correction_inertia_is_the_piks_own_angular_momentum_ratio(nao):
     along x and -L_G,x / (M z_c dc_y) along y."""
     from wpg_core.ik import IKTargets
     from wpg_core.pattern import sole_pose, start_configuration
+
     params = load_pattern_params()
     generator = PatternGenerator(nao, params)
     feet = {"right": np.array([0.0, -0.05, 0.0, 0.0]), "left": np.array([0.0, 0.05, 0.0, 0.0])}
@@ -77,9 +80,12 @@ def test_correction_inertia_is_the_piks_own_angular_momentum_ratio(nao):
         t = IKTargets(c + dc, "right", {s: sole_pose(feet[s]) for s in feet}, gaze)
         res = generator.ik.solve(q, t, steps=1, try_max=1, velocity_dt=0.0)
         h = pin.computeCentroidalMomentum(model, data, q, pin.difference(model, q, res.q))
-        np.testing.assert_allclose(h.linear / mass, dc, atol=2e-6)      # the step moved the CoM
-        kappa.append(h.angular[1] / (mass * z_c * dc[0]) if axis == 0
-                     else -h.angular[0] / (mass * z_c * dc[1]))
+        np.testing.assert_allclose(h.linear / mass, dc, atol=2e-6)  # the step moved the CoM
+        kappa.append(
+            h.angular[1] / (mass * z_c * dc[0])
+            if axis == 0
+            else -h.angular[0] / (mass * z_c * dc[1])
+        )
     assert np.mean(kappa) == pytest.approx(params.preview.correction_inertia, abs=0.03), kappa
 
 
@@ -89,7 +95,7 @@ def test_final_zmp_recomputed_by_rnea_matches_and_stays_in_support(walk, nao):
     T = walk.timeline.sample_time
     for k in range(1, len(q) - 1, 7):
         ahead, behind = pin.difference(model, q[k], q[k + 1]), pin.difference(model, q[k - 1], q[k])
-        v, a = (ahead + behind) / (2 * T), (ahead - behind) / T**2      # central, at q[k]
+        v, a = (ahead + behind) / (2 * T), (ahead - behind) / T**2  # central, at q[k]
         zmp = _rnea_zmp(model, data, q[k], v, a)
         np.testing.assert_allclose(zmp, walk.final.zmp_real[k], atol=1e-6)
         assert signed_distance_to_polygon(zmp, support_polygon(walk.timeline, k, nao)) > 0.0
@@ -130,8 +136,9 @@ def test_no_joint_beyond_its_position_or_velocity_limit(walk, nao):
 
 def test_hip_yaw_pitch_coupled(walk, nao):
     q = walk.final.q
-    np.testing.assert_allclose(q[:, nao.q_index("LHipYawPitch")],
-                               q[:, nao.q_index("RHipYawPitch")], atol=1e-9)
+    np.testing.assert_allclose(
+        q[:, nao.q_index("LHipYawPitch")], q[:, nao.q_index("RHipYawPitch")], atol=1e-9
+    )
 
 
 def test_walk_ends_still_between_the_last_feet(walk):

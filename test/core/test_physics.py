@@ -42,8 +42,9 @@ def test_model_mass_com_inertia_equal_pinocchio(nao, mj_model):
         I_mj = R @ np.diag(m.body_inertia[b]) @ R.T
         assert m.body_mass[b] == pytest.approx(inertia.mass, rel=1e-12), name
         np.testing.assert_allclose(m.body_ipos[b], inertia.lever, atol=1e-12, err_msg=name)
-        np.testing.assert_allclose(I_mj, inertia.inertia, atol=1e-9 * np.abs(inertia.inertia).max(),
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            I_mj, inertia.inertia, atol=1e-9 * np.abs(inertia.inertia).max(), err_msg=name
+        )
         # joint axis and limits
         if name != "root":
             b_par = nao.params.bodies[pj - 1]

@@ -7,8 +7,7 @@ import scipy.linalg
 
 from wpg_core.config import PatternParams, TimingParams
 from wpg_core.footsteps import load_footstep_table, plan_from_table, scenario_path
-from wpg_core.preview import (
-    PreviewController, preview_batch, preview_gains, preview_gains_from)
+from wpg_core.preview import PreviewController, preview_batch, preview_gains, preview_gains_from
 from wpg_core.zmp_reference import build_timeline, phase_kinds, zmp_reference
 
 T, ZC, G = 0.01, 0.27, 9.81
@@ -21,8 +20,8 @@ def gains():
 
 def _augmented(T, zc, g):
     """Ã, B̃, Ĩ of eq. 2.142 written out from the continuous triple integrator (independent)."""
-    A = np.array([[1, T, T ** 2 / 2], [0, 1, T], [0, 0, 1]])
-    B = np.array([[T ** 3 / 6], [T ** 2 / 2], [T]])
+    A = np.array([[1, T, T**2 / 2], [0, 1, T], [0, 0, 1]])
+    B = np.array([[T**3 / 6], [T**2 / 2], [T]])
     C = np.array([[1, 0, -zc / g]])
     At = np.block([[np.eye(1), C @ A], [np.zeros((3, 1)), A]])
     Bt = np.vstack([C @ B, B])
@@ -37,7 +36,7 @@ def test_discretisation_is_the_matrix_exponential(gains):
     E = scipy.linalg.expm(M * T)
     np.testing.assert_allclose(gains.A, E[:3, :3], rtol=1e-14, atol=1e-18)
     np.testing.assert_allclose(gains.B, E[:3, 3], rtol=1e-12, atol=1e-20)
-    assert gains.B[0] == pytest.approx(T ** 3 / 6, rel=1e-12)     # not the seed's T^3/3
+    assert gains.B[0] == pytest.approx(T**3 / 6, rel=1e-12)  # not the seed's T^3/3
     np.testing.assert_allclose(gains.C, [1.0, 0.0, -ZC / G])
 
 
@@ -76,13 +75,14 @@ def test_gains_against_riccati_recursion(gains):
     np.testing.assert_allclose(gains.K, K, rtol=1e-7, atol=1e-9 * np.abs(K).max())
     S = (R + Bt.T @ K @ Bt).item()
     G_I = (Bt.T @ K @ It).item() / S
-    G_x = (Bt.T @ K @ At[:, 1:]).ravel() / S           # F̃ = the last three columns of Ã
+    G_x = (Bt.T @ K @ At[:, 1:]).ravel() / S  # F̃ = the last three columns of Ã
     assert gains.G_I == pytest.approx(G_I, rel=1e-7)
     np.testing.assert_allclose(gains.G_x, G_x, rtol=1e-7)
     # G_d(j) = -S⁻¹ B̃ᵀ (Ã_cᵀ)^(j-1) K Ĩ, with Ã_c = Ã - B̃ S⁻¹ B̃ᵀ K Ã (our derivation)
     Ac = At - Bt @ (Bt.T @ K @ At) / S
-    G_d = np.array([-(Bt.T @ np.linalg.matrix_power(Ac.T, j - 1) @ K @ It).item() / S
-                    for j in range(1, 161)])
+    G_d = np.array(
+        [-(Bt.T @ np.linalg.matrix_power(Ac.T, j - 1) @ K @ It).item() / S for j in range(1, 161)]
+    )
     np.testing.assert_allclose(gains.G_d, G_d, rtol=1e-6, atol=1e-6 * abs(G_d[0]))
 
 
@@ -142,10 +142,10 @@ def test_anticipates_a_step(gains):
     ref[t >= 1.5, 0] = 0.1
     res = preview_batch(gains, ref, np.zeros((3, 2)))
     k_step = int(round(1.5 / T))
-    assert res.com[k_step, 0] > 0.01          # already well on its way at the step
-    assert 0.02 < res.com[k_step, 0] < 0.08   # ... but not past the middle: ~ symmetric
+    assert res.com[k_step, 0] > 0.01  # already well on its way at the step
+    assert 0.02 < res.com[k_step, 0] < 0.08  # ... but not past the middle: ~ symmetric
     assert abs(res.zmp[-1, 0] - 0.1) < 1e-4
-    assert np.all(np.abs(res.com[:, 1]) == 0.0)   # y untouched
+    assert np.all(np.abs(res.com[:, 1]) == 0.0)  # y untouched
 
 
 def test_stream_and_batch_agree(gains, rng):
@@ -158,7 +158,7 @@ def test_stream_and_batch_agree(gains, rng):
     states = [ctrl.state]
     zmps = [ctrl.zmp]
     for k in range(K - 1):
-        states.append(ctrl.step(padded[k:k + n_l + 1]))
+        states.append(ctrl.step(padded[k : k + n_l + 1]))
         zmps.append(ctrl.zmp)
     states = np.array(states)
     # the batch runs the same kernel by blocks: agreement to rounding

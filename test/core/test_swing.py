@@ -8,12 +8,16 @@ import pytest
 
 from wpg_core.config import TimingParams
 from wpg_core.footsteps import (
-    Footstep, FootstepPlan, load_footstep_table, plan_from_table, scenario_path)
-from wpg_core.swing import (
-    cubic_height, cubic_swing, feet_trajectories, linear_height, linear_swing)
+    Footstep,
+    FootstepPlan,
+    load_footstep_table,
+    plan_from_table,
+    scenario_path,
+)
+from wpg_core.swing import cubic_height, cubic_swing, feet_trajectories, linear_height, linear_swing
 from wpg_core.zmp_reference import build_timeline
 
-TI, TSS, ZE = 0.4, 0.6, 0.0405       # t_i, T_ss, z_elev = 0.15 z_c
+TI, TSS, ZE = 0.4, 0.6, 0.0405  # t_i, T_ss, z_elev = 0.15 z_c
 TM, TF = TI + TSS / 2, TI + TSS
 H = 1e-6
 
@@ -27,7 +31,7 @@ def test_cubic_boundary_conditions():
     s = lambda t: cubic_swing(0.05, 0.15, t, TI, TSS)
     assert s(TI) == pytest.approx(0.05, abs=1e-15)
     assert s(TF) == pytest.approx(0.15, abs=1e-15)
-    assert s(TM) == pytest.approx(0.10)                      # symmetric cubic: midpoint at t_m
+    assert s(TM) == pytest.approx(0.10)  # symmetric cubic: midpoint at t_m
     # zero velocity at lift-off and touch-down (one-sided differences, O(h) accurate)
     assert abs((s(TI + H) - s(TI)) / H) < 1e-4
     assert abs((s(TF) - s(TF - H)) / H) < 1e-4
@@ -38,8 +42,8 @@ def test_cubic_boundary_conditions():
 def test_cubic_height_boundary_conditions():
     z = lambda t: cubic_height(t, TI, TSS, ZE)
     assert z(TI) == 0.0 and z(TF) == pytest.approx(0.0, abs=1e-18)
-    assert z(TM) == pytest.approx(ZE)                         # apex z_elev at t_m
-    assert abs(_d(z, TM)) < 1e-6                              # ... with zero vertical velocity
+    assert z(TM) == pytest.approx(ZE)  # apex z_elev at t_m
+    assert abs(_d(z, TM)) < 1e-6  # ... with zero vertical velocity
     assert abs((z(TI + H) - z(TI)) / H) < 1e-4
     assert abs((z(TF) - z(TF - H)) / H) < 1e-4
     t = np.linspace(TI, TF, 601)
@@ -62,7 +66,7 @@ def test_linear_corrected():
     assert z(TM - 1e-9) == pytest.approx(ZE, rel=1e-6)
     assert z(TM + 1e-9) == pytest.approx(ZE, rel=1e-6)
     seed_first_branch_at_tm = ZE / TSS * (TM - TI)
-    assert seed_first_branch_at_tm == pytest.approx(ZE / 2)   # the typo, for the record
+    assert seed_first_branch_at_tm == pytest.approx(ZE / 2)  # the typo, for the record
     assert _d(z, TI + 0.1) == pytest.approx(ZE / (TSS / 2))
 
 
@@ -86,8 +90,7 @@ def test_walk_feet(name, profile):
     np.testing.assert_allclose(feet["left"][0], [0, 0.1, 0, 0], atol=1e-15)
     for side in ("left", "right"):
         last = [f for f in plan.steps if f.side == side][-1]
-        np.testing.assert_allclose(feet[side][-1], [last.x, last.y, 0.0, last.theta],
-                                   atol=1e-12)
+        np.testing.assert_allclose(feet[side][-1], [last.x, last.y, 0.0, last.theta], atol=1e-12)
     for seg in tl.segments:
         inside = (t >= seg.t0 - 1e-9) & (t < seg.t1 - 1e-9)
         if seg.kind == "double":
@@ -101,11 +104,11 @@ def test_walk_feet(name, profile):
         np.testing.assert_allclose(sup[0], [foot.x, foot.y, 0.0, foot.theta], atol=1e-15)
         sw = feet[seg.swing_side]
         k0 = int(np.argmax(inside))
-        k1 = k0 + int(np.count_nonzero(inside))     # first sample after: landed
+        k1 = k0 + int(np.count_nonzero(inside))  # first sample after: landed
         a, b = seg.swing_from, seg.swing_to
         np.testing.assert_allclose(sw[k0], [a.x, a.y, 0.0, a.theta], atol=1e-15)
         np.testing.assert_allclose(sw[k1], [b.x, b.y, 0.0, b.theta], atol=1e-12)
-        km = k0 + (k1 - k0) // 2                    # t_m falls on a sample (0.6 s / 2)
+        km = k0 + (k1 - k0) // 2  # t_m falls on a sample (0.6 s / 2)
         assert sw[km, 2] == pytest.approx(ZE)
         assert sw[inside, 2].max() == pytest.approx(ZE)
         if profile == "cubic":
@@ -119,8 +122,10 @@ def test_walk_feet(name, profile):
 
 def test_yaw_shortest_angle():
     start = Footstep("left", 0.0, 0.1, math.radians(170))
-    plan = FootstepPlan(initial={"right": Footstep("right", 0.0, 0.0, 0.0), "left": start},
-                        steps=[Footstep("left", 0.0, 0.1, math.radians(-170))])
+    plan = FootstepPlan(
+        initial={"right": Footstep("right", 0.0, 0.0, 0.0), "left": start},
+        steps=[Footstep("left", 0.0, 0.1, math.radians(-170))],
+    )
     tl = build_timeline(plan, TimingParams(), 0.01)
     feet = feet_trajectories(tl, ZE)
     seg = next(s for s in tl.segments if s.kind == "single")
@@ -128,7 +133,7 @@ def test_yaw_shortest_angle():
     # halfway from 170 deg to -170 deg the short way: 180 deg (not 0)
     assert math.cos(feet["left"][km, 3]) == pytest.approx(-1.0)
     yaw = feet["left"][:, 3]
-    assert np.abs(np.diff(yaw)).max() < math.radians(2)   # no 340 deg sweep, no 2π jump
+    assert np.abs(np.diff(yaw)).max() < math.radians(2)  # no 340 deg sweep, no 2π jump
     assert math.cos(yaw[-1] - math.radians(-170)) == pytest.approx(1.0)
 
 

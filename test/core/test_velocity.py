@@ -9,11 +9,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from wpg_core.config import load_pattern_params
-from wpg_core.footsteps import (Footstep, FootstepError, FootstepPlan, initial_stance,
-                                validate_plan)
+from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, initial_stance, validate_plan
 from wpg_core.model import NaoModel
 from wpg_core.planner import PlannerLimits
 from wpg_core.velocity import Twist, step_motion, twist_steps
@@ -49,7 +49,7 @@ def _walk(steps, stance=None):
 
 
 def test_forward_twist_lands_dx_ahead_and_ends_side_by_side(nao, params):
-    v = 0.04 / T_STEP                                   # 4 cm per step
+    v = 0.04 / T_STEP  # 4 cm per step
     steps = twist_steps(initial_stance(), Twist(vx=v), T_STEP, LIM, n_steps=4)
     assert [s.side for s in steps] == ["left", "right", "left", "right", "left"]
     # each swing sole lands 4 cm ahead of the support sole, 0.1 m to its side, parallel
@@ -118,8 +118,9 @@ def test_bad_twist_is_refused():
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)
-@given(vx=st.floats(-0.2, 0.2), vy=st.floats(-0.1, 0.1), wz=st.floats(-0.5, 0.5),
-       n=st.integers(1, 6))
+@given(
+    vx=st.floats(-0.2, 0.2), vy=st.floats(-0.1, 0.1), wz=st.floats(-0.5, 0.5), n=st.integers(1, 6)
+)
 def test_every_twist_gives_walkable_steps_that_end_side_by_side(nao, params, vx, vy, wz, n):
     steps = twist_steps(initial_stance(), Twist(vx, vy, wz), T_STEP, LIM, n_steps=n)
     if not steps:
@@ -129,8 +130,9 @@ def test_every_twist_gives_walkable_steps_that_end_side_by_side(nao, params, vx,
     # side by side (to the 0.1 mm closing tolerance): parallel, 0.1 m apart, no stagger
     r, l = end["right"], end["left"]
     assert math.remainder(l.theta - r.theta, 2 * math.pi) == pytest.approx(0.0, abs=1e-4)
-    local = np.array([[math.cos(r.theta), math.sin(r.theta)],
-                      [-math.sin(r.theta), math.cos(r.theta)]]) @ (l.position - r.position)
+    local = np.array(
+        [[math.cos(r.theta), math.sin(r.theta)], [-math.sin(r.theta), math.cos(r.theta)]]
+    ) @ (l.position - r.position)
     np.testing.assert_allclose(local, [0.0, 0.1], atol=1e-4)
     # no sole overlap, checked conservatively: every corner of the landing sole lies beyond
     # the support sole's inner edge (B-Human sole dimensions, params/nao.yaml)
@@ -139,10 +141,20 @@ def test_every_twist_gives_walkable_steps_that_end_side_by_side(nao, params, vx,
     for f in steps:
         sup = feet["right" if f.side == "left" else "left"]
         sigma = 1.0 if f.side == "left" else -1.0
-        corners = np.array([[x, y] for x in (sole.front, -sole.back)
-                            for y in (sigma * sole.outer, -sigma * sole.inner)])
-        world = corners @ np.array([[math.cos(f.theta), math.sin(f.theta)],
-                                    [-math.sin(f.theta), math.cos(f.theta)]]) + f.position
+        corners = np.array(
+            [
+                [x, y]
+                for x in (sole.front, -sole.back)
+                for y in (sigma * sole.outer, -sigma * sole.inner)
+            ]
+        )
+        world = (
+            corners
+            @ np.array(
+                [[math.cos(f.theta), math.sin(f.theta)], [-math.sin(f.theta), math.cos(f.theta)]]
+            )
+            + f.position
+        )
         c, s = math.cos(sup.theta), math.sin(sup.theta)
         y_local = -s * (world[:, 0] - sup.x) + c * (world[:, 1] - sup.y)
         assert np.all(sigma * y_local > sole.inner)
@@ -150,17 +162,18 @@ def test_every_twist_gives_walkable_steps_that_end_side_by_side(nao, params, vx,
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
-@given(vx=st.floats(-0.2, 0.2), vy=st.floats(-0.1, 0.1), wz=st.floats(-0.5, 0.5),
-       k=st.integers(1, 4))
+@given(
+    vx=st.floats(-0.2, 0.2), vy=st.floats(-0.1, 0.1), wz=st.floats(-0.5, 0.5), k=st.integers(1, 4)
+)
 def test_a_replan_at_a_boundary_continues_the_same_steps(vx, vy, wz, k):
     """Replanning from the stance after k steps (the node does it every step) with the same
     twist gives the steps the first plan would have walked next."""
     tw = Twist(vx, vy, wz)
     chain = twist_steps(initial_stance(), tw, T_STEP, LIM, n_steps=k + 3)
     if len(chain) < k + 3:
-        return                                             # a zero twist: nothing to continue
+        return  # a zero twist: nothing to continue
     stance = _walk(chain[:k])[-1]
     again = twist_steps(stance, tw, T_STEP, LIM, n_steps=3, first=chain[k].side)
-    for a, b in zip(again[:3], chain[k:k + 3]):
+    for a, b in zip(again[:3], chain[k : k + 3]):
         assert a.side == b.side
         np.testing.assert_allclose([a.x, a.y, a.theta], [b.x, b.y, b.theta], atol=1e-12)

@@ -13,8 +13,9 @@ G = 9.81
 def random_q(rng, nao, z=0.3):
     quat = rng.normal(size=4)
     quat /= np.linalg.norm(quat)
-    return np.concatenate([[rng.uniform(-1, 1), rng.uniform(-1, 1), z], quat,
-                           rng.uniform(nao.lower, nao.upper)])
+    return np.concatenate(
+        [[rng.uniform(-1, 1), rng.uniform(-1, 1), z], quat, rng.uniform(nao.lower, nao.upper)]
+    )
 
 
 def base_rotation(q):
@@ -29,8 +30,9 @@ def test_static_zmp_is_the_com_ground_projection(nao, rng, p_z):
         zero = np.zeros(nao.model.nv)
         c = pin.centerOfMass(nao.model, nao.model.createData(), q)
         for fn in (zmp.multibody_zmp, zmp.multibody_zmp_rnea):
-            np.testing.assert_allclose(fn(nao.model, nao.data, q, zero, zero, p_z), c[:2],
-                                       atol=1e-12)
+            np.testing.assert_allclose(
+                fn(nao.model, nao.data, q, zero, zero, p_z), c[:2], atol=1e-12
+            )
 
 
 @pytest.mark.parametrize("p_z", [0.0, -0.05])
@@ -42,13 +44,12 @@ def test_pure_translation_is_the_cart_table(nao, rng, p_z):
         R_B = base_rotation(q)
         p_dot = np.array([*rng.normal(size=2), 0.0])
         p_ddot = np.array([*rng.normal(size=2), 0.0])
-        v = np.concatenate([R_B.T @ p_dot, np.zeros(3), np.zeros(22)])   # pinocchio's v
+        v = np.concatenate([R_B.T @ p_dot, np.zeros(3), np.zeros(22)])  # pinocchio's v
         a = np.concatenate([R_B.T @ p_ddot, np.zeros(3), np.zeros(22)])  # ω = 0: a = d/dt v
         c = pin.centerOfMass(nao.model, nao.model.createData(), q)
         expected = c[:2] - (c[2] - p_z) / G * p_ddot[:2]
         for fn in (zmp.multibody_zmp, zmp.multibody_zmp_rnea):
-            np.testing.assert_allclose(fn(nao.model, nao.data, q, v, a, p_z), expected,
-                                       atol=1e-9)
+            np.testing.assert_allclose(fn(nao.model, nao.data, q, v, a, p_z), expected, atol=1e-9)
 
 
 def test_centroidal_and_rnea_agree(nao, rng):
@@ -57,9 +58,11 @@ def test_centroidal_and_rnea_agree(nao, rng):
         v = rng.normal(size=nao.model.nv)
         a = 0.5 * rng.normal(size=nao.model.nv)
         p_z = rng.uniform(-0.1, 0.1)
-        np.testing.assert_allclose(zmp.multibody_zmp(nao.model, nao.data, q, v, a, p_z),
-                                   zmp.multibody_zmp_rnea(nao.model, nao.data, q, v, a, p_z),
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            zmp.multibody_zmp(nao.model, nao.data, q, v, a, p_z),
+            zmp.multibody_zmp_rnea(nao.model, nao.data, q, v, a, p_z),
+            atol=1e-9,
+        )
 
 
 def test_free_fall_has_no_zmp(nao, rng):
@@ -120,10 +123,13 @@ def test_multibody_zmp_from_the_momentum_rates(nao, rng):
         q, v, a = motion.state(t)
         x, y, _ = pin.centerOfMass(nao.model, nao.model.createData(), q)
         p_z = 0.02
-        expected = [(M * G * x + p_z * dP[0] - dL[1]) / (M * G + dP[2]),
-                    (M * G * y + p_z * dP[1] + dL[0]) / (M * G + dP[2])]
-        np.testing.assert_allclose(zmp.multibody_zmp(nao.model, nao.data, q, v, a, p_z),
-                                   expected, atol=1e-8)
+        expected = [
+            (M * G * x + p_z * dP[0] - dL[1]) / (M * G + dP[2]),
+            (M * G * y + p_z * dP[1] + dL[0]) / (M * G + dP[2]),
+        ]
+        np.testing.assert_allclose(
+            zmp.multibody_zmp(nao.model, nao.data, q, v, a, p_z), expected, atol=1e-8
+        )
 
 
 def test_trajectory_converges_as_t_squared(nao, rng):
@@ -140,10 +146,10 @@ def test_trajectory_converges_as_t_squared(nao, rng):
         # the velocities themselves
         v_fd, a_fd = zmp.finite_difference_velocities(nao.model, qs, T)
         # observed: 0.81 T² (v), 6.1 T² (a)
-        assert np.abs(v_fd - np.array([s[1] for s in states])).max() < 2 * T ** 2
-        assert np.abs(a_fd - np.array([s[2] for s in states])).max() < 15 * T ** 2
-    assert errors[0] < 1e-5                    # O(T²): 1.2e-6 m observed at T = 10 ms
-    assert 3.0 < errors[0] / errors[1] < 5.0   # halving T quarters the error
+        assert np.abs(v_fd - np.array([s[1] for s in states])).max() < 2 * T**2
+        assert np.abs(a_fd - np.array([s[2] for s in states])).max() < 15 * T**2
+    assert errors[0] < 1e-5  # O(T²): 1.2e-6 m observed at T = 10 ms
+    assert 3.0 < errors[0] / errors[1] < 5.0  # halving T quarters the error
 
 
 def test_central_sample_equals_the_trajectory_inner_samples(nao, rng):

@@ -1,4 +1,5 @@
-"""The zmp_estimator's measured ZMP: FSR readings + measured joints + base pose -> eqs. 2.112-2.115."""
+"""The zmp_estimator's measured ZMP: FSR readings + measured joints + base pose ->
+eqs. 2.112-2.115."""
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +20,7 @@ def test_waits_for_all_three_parts_of_a_stamp(nao, stance):
     m = MeasuredZmp(nao, 0.0)
     assert m.add(10, fsr=np.ones(8)) is None
     assert m.add(10, joints=stance[7:]) is None
-    assert m.add(20, base=stance[:7]) is None          # another stamp: still incomplete
+    assert m.add(20, base=stance[:7]) is None  # another stamp: still incomplete
     assert m.add(10, base=stance[:7]) is not None
 
 
@@ -39,7 +40,8 @@ def test_equal_right_foot_forces_give_the_centroid_of_its_sensors(nao, stance):
 def test_weight_split_between_the_feet(nao, stance):
     # 3/4 of the load on the left foot's front sensors, 1/4 on the right's rear ones:
     # left front pair centroid (0.07025, 0.1 + (0.0299 - 0.0231) / 2 = 0.1034),
-    # right rear pair centroid ((-0.03025 - 0.02965) / 2 = -0.02995, (0.0191 - 0.0299) / 2 = -0.0054)
+    # right rear pair centroid:
+    # ((-0.03025 - 0.02965) / 2 = -0.02995, (0.0191 - 0.0299) / 2 = -0.0054)
     # ZMP = 0.75 * left + 0.25 * right (eqs. 2.114-2.115).
     m = MeasuredZmp(nao, 0.0)
     fsr = np.array([7.5, 7.5, 0, 0, 0, 0, 2.5, 2.5])

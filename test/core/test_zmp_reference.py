@@ -7,12 +7,18 @@ import pytest
 from wpg_core.config import TimingParams
 from wpg_core.footsteps import SCENARIOS, load_footstep_table, plan_from_table, scenario_path
 from wpg_core.zmp_reference import (
-    build_timeline, phase_kinds, support_polygon, support_sides, zmp_reference)
+    build_timeline,
+    phase_kinds,
+    support_polygon,
+    support_sides,
+    zmp_reference,
+)
 
 T = 0.01
 # Fixed here (not the params/ defaults) so that the hand counts below stay true.
-TIMING = TimingParams(t_ss=0.6, t_ds=0.1, start_hold=0.1, start_shift=0.3, end_shift=0.3,
-                      end_hold=0.6)
+TIMING = TimingParams(
+    t_ss=0.6, t_ds=0.1, start_hold=0.1, start_shift=0.3, end_shift=0.3, end_hold=0.6
+)
 
 
 def _timeline(name, timing=TIMING):
@@ -36,7 +42,7 @@ def test_forward_duration_by_hand():
     assert tl.times()[-1] == pytest.approx(8.2)
     assert len(tl.segments) == 2 + 10 + 9 + 2
     kinds = phase_kinds(tl)
-    assert np.count_nonzero(kinds == "single") == 10 * 60     # 60 samples in each [t0, t1)
+    assert np.count_nonzero(kinds == "single") == 10 * 60  # 60 samples in each [t0, t1)
 
 
 def test_curve_duration_by_hand():
@@ -47,8 +53,9 @@ def test_curve_duration_by_hand():
 
 
 def test_other_timing():
-    timing = TimingParams(t_ss=0.5, t_ds=0.2, start_hold=0.0, start_shift=0.2,
-                          end_shift=0.2, end_hold=0.0)
+    timing = TimingParams(
+        t_ss=0.5, t_ds=0.2, start_hold=0.0, start_shift=0.2, end_shift=0.2, end_hold=0.0
+    )
     tl = _timeline("turn", timing)
     # start_hold and end_hold of zero length are left out
     assert len(tl.segments) == 1 + 10 + 9 + 1
@@ -62,7 +69,7 @@ def test_start_and_end_forward():
     np.testing.assert_allclose(zmp[:11], np.tile([0.0, 0.05], (11, 1)), atol=1e-15)
     # after start_shift (t = 0.4 s) on the right sole (the left foot moves first)
     np.testing.assert_allclose(zmp[40], [0.0, 0.0], atol=1e-15)
-    np.testing.assert_allclose(zmp[25], [0.0, 0.025], atol=1e-12)   # halfway through the shift
+    np.testing.assert_allclose(zmp[25], [0.0, 0.025], atol=1e-12)  # halfway through the shift
     # end: midway between the last two soles, left (0.40, 0.1125) and right (0.45, 0)
     np.testing.assert_allclose(zmp[-61:], np.tile([0.425, 0.05625], (61, 1)), atol=1e-12)
 
@@ -86,7 +93,7 @@ def test_zmp_on_support_sole_in_single_support(name):
     sides = support_sides(tl)
     t = tl.times()
     plan = tl.plan
-    soles = [plan.initial[plan.first_support], *plan.steps]      # p_0 ... p_N
+    soles = [plan.initial[plan.first_support], *plan.steps]  # p_0 ... p_N
     singles = [s for s in tl.segments if s.kind == "single"]
     assert len(singles) == len(plan.steps)
     for n, seg in enumerate(singles):
@@ -116,7 +123,7 @@ def test_zmp_inside_support_polygon(name, nao):
 
 def test_double_support_polygon_is_hull_of_both_feet(nao):
     tl = _timeline("forward")
-    poly = support_polygon(tl, 0, nao)          # initial stance: right (0, 0), left (0, 0.1)
+    poly = support_polygon(tl, 0, nao)  # initial stance: right (0, 0), left (0, 0.1)
     # both soles aligned: the hull is the rectangle x in [-0.05, 0.11], y in [-0.05002, 0.15002]
     assert len(poly) == 4
     np.testing.assert_allclose(np.sort(poly[:, 0]), [-0.05, -0.05, 0.11, 0.11])
@@ -126,6 +133,6 @@ def test_double_support_polygon_is_hull_of_both_feet(nao):
 def test_support_sides_forward():
     tl = _timeline("forward")
     sides = support_sides(tl)
-    assert sides[0] == "right"            # start: the side that supports next
-    assert sides[45] == "right"           # first single support (t = 0.45 s)
-    assert sides[105] == "left"           # second single support (t = 1.05 s)
+    assert sides[0] == "right"  # start: the side that supports next
+    assert sides[45] == "right"  # first single support (t = 0.45 s)
+    assert sides[105] == "left"  # second single support (t = 1.05 s)

@@ -10,15 +10,33 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
+from wpg_core.joints import JOINT_NAMES
 from wpg_core.model import JOINT_NAMES as MODEL_JOINT_NAMES
 from wpg_msgs_py import qos, schemas, topics
-from wpg_core.joints import JOINT_NAMES
-from wpg_msgs_py.convert import (joint_positions, joint_state, joint_state_cdr, point_from_msg, point_stamped, pose_array_from_soles, pose_stamped_from_se3, pose_stamped_from_xytheta, se3_from_pose, soles_from_pose_array, time_from_ns, time_from_sec, time_to_ns, to_time, xytheta_from_pose)
+from wpg_msgs_py.convert import (
+    joint_positions,
+    joint_state,
+    joint_state_cdr,
+    point_from_msg,
+    point_stamped,
+    pose_array_from_soles,
+    pose_stamped_from_se3,
+    pose_stamped_from_xytheta,
+    se3_from_pose,
+    soles_from_pose_array,
+    time_from_ns,
+    time_from_sec,
+    time_to_ns,
+    to_time,
+    xytheta_from_pose,
+)
 
 CONTRACT_TOPICS = {  # docs/interfaces.md, "Topics" (the public contract)
-    "/goal_pose": "geometry_msgs/msg/PoseStamped", "/cmd_vel": "geometry_msgs/msg/Twist",
+    "/goal_pose": "geometry_msgs/msg/PoseStamped",
+    "/cmd_vel": "geometry_msgs/msg/Twist",
     "/wpg/footstep_goals": "geometry_msgs/msg/PoseArray",
-    "/landmark": "geometry_msgs/msg/PointStamped", "/wpg/footsteps": "geometry_msgs/msg/PoseArray",
+    "/landmark": "geometry_msgs/msg/PointStamped",
+    "/wpg/footsteps": "geometry_msgs/msg/PoseArray",
     "/wpg/zmp/reference": "geometry_msgs/msg/PointStamped",
     "/wpg/zmp/preview": "geometry_msgs/msg/PointStamped",
     "/wpg/zmp/real": "geometry_msgs/msg/PointStamped",
@@ -26,7 +44,8 @@ CONTRACT_TOPICS = {  # docs/interfaces.md, "Topics" (the public contract)
     "/wpg/com/corrected": "geometry_msgs/msg/PointStamped",
     "/wpg/base_pose": "geometry_msgs/msg/PoseStamped",
     "/wpg/base_pose/measured": "geometry_msgs/msg/PoseStamped",
-    "/joint_commands": "sensor_msgs/msg/JointState", "/joint_states": "sensor_msgs/msg/JointState",
+    "/joint_commands": "sensor_msgs/msg/JointState",
+    "/joint_states": "sensor_msgs/msg/JointState",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
 }
 
@@ -42,7 +61,9 @@ def test_topic_table_matches_contract():
 
 
 def test_qos_choices():
-    assert topics.LANDMARK.qos.durability.name == "TRANSIENT_LOCAL" and topics.LANDMARK.qos.depth == 1
+    assert (
+        topics.LANDMARK.qos.durability.name == "TRANSIENT_LOCAL" and topics.LANDMARK.qos.depth == 1
+    )
     assert topics.FOOTSTEPS.qos is qos.LATCHED
     assert topics.GOAL_POSE.qos.durability.name == "VOLATILE"
     assert topics.JOINT_COMMANDS.qos.reliability.name == "RELIABLE"
@@ -52,15 +73,30 @@ def test_qos_choices():
 def test_offered_qos_yaml_layout():
     text = qos.offered_qos_profiles_yaml(qos.LATCHED)
     lines = text.splitlines()
-    assert lines[:4] == ["- history: keep_last", "  depth: 1", "  reliability: reliable",
-                         "  durability: transient_local"]
+    assert lines[:4] == [
+        "- history: keep_last",
+        "  depth: 1",
+        "  reliability: reliable",
+        "  durability: transient_local",
+    ]
     assert lines[4:7] == ["  deadline:", "    sec: 9223372036", "    nsec: 854775807"]
     assert lines[-1] == "  avoid_ros_namespace_conventions: false"
     [d] = yaml.safe_load(text)
-    assert set(d) == {"history", "depth", "reliability", "durability", "deadline", "lifespan",
-                      "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions"}
+    assert set(d) == {
+        "history",
+        "depth",
+        "reliability",
+        "durability",
+        "deadline",
+        "lifespan",
+        "liveliness",
+        "liveliness_lease_duration",
+        "avoid_ros_namespace_conventions",
+    }
     assert d["liveliness"] == "automatic"
-    assert yaml.safe_load(qos.offered_qos_profiles_yaml(qos.CLOCK))[0]["reliability"] == "best_effort"
+    assert (
+        yaml.safe_load(qos.offered_qos_profiles_yaml(qos.CLOCK))[0]["reliability"] == "best_effort"
+    )
 
 
 def test_time_round_trip():
@@ -86,8 +122,9 @@ def test_point_and_pose_round_trips(rng):
     assert back.isApprox(M, 1e-12)
 
     for x, y, th in [(0.1, -0.2, 0.3), (1.0, 2.0, -3.0), (0.0, 0.0, math.pi - 1e-9)]:
-        np.testing.assert_allclose(xytheta_from_pose(pose_stamped_from_xytheta(x, y, th)),
-                                   [x, y, th], atol=1e-12)
+        np.testing.assert_allclose(
+            xytheta_from_pose(pose_stamped_from_xytheta(x, y, th)), [x, y, th], atol=1e-12
+        )
 
     soles = [[0.0, 0.0, 0.0], [0.05, 0.1, 0.2], [0.1, -0.05, -0.4]]
     arr = pose_array_from_soles(soles, 0.5)
@@ -114,14 +151,17 @@ def test_joint_state_round_trip_and_reorder(rng):
     np.testing.assert_array_equal(joint_positions(shuffled), q)
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda n, p: (n, p[:3] + [float("nan")] + p[4:]), r"position\[3\] \(RKneePitch\) is nan"),
-    (lambda n, p: (n, p[:5] + [float("inf")] + p[6:]), r"position\[5\] \(RAnkleRoll\) is inf"),
-    (lambda n, p: (n[:-1] + ["Foo"], p), r"name\[21\] 'Foo' is not a known joint"),
-    (lambda n, p: (n[:-1], p[:-1]), "missing 1 joint.*LElbowRoll"),
-    (lambda n, p: (n[:-1] + [n[0]], p), "'RHipYawPitch' is repeated"),
-    (lambda n, p: (n, p[:-1]), "21 values for 22 names"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda n, p: (n, p[:3] + [float("nan")] + p[4:]), r"position\[3\] \(RKneePitch\) is nan"),
+        (lambda n, p: (n, p[:5] + [float("inf")] + p[6:]), r"position\[5\] \(RAnkleRoll\) is inf"),
+        (lambda n, p: (n[:-1] + ["Foo"], p), r"name\[21\] 'Foo' is not a known joint"),
+        (lambda n, p: (n[:-1], p[:-1]), "missing 1 joint.*LElbowRoll"),
+        (lambda n, p: (n[:-1] + [n[0]], p), "'RHipYawPitch' is repeated"),
+        (lambda n, p: (n, p[:-1]), "21 values for 22 names"),
+    ],
+)
 @pytest.mark.parametrize("wire", [False, True], ids=["message", "cdr bytes"])
 def test_joint_state_rejections(mutate, message, wire):
     names, pos = mutate(list(JOINT_NAMES), [0.0] * 22)
@@ -181,13 +221,24 @@ def test_schema_joint_state_resolves_nested_types():
 
 def test_schema_pose_stamped_and_diagnostic_array():
     pose = _blocks(schemas.msg_definition("geometry_msgs/msg/PoseStamped"))
-    assert set(pose) == {"", "std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose",
-                         "geometry_msgs/Point", "geometry_msgs/Quaternion"}
+    assert set(pose) == {
+        "",
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+    }
     assert "Point position" in pose["geometry_msgs/Pose"]
     assert "float64 w 1" in pose["geometry_msgs/Quaternion"]
     diag = _blocks(schemas.msg_definition("diagnostic_msgs/msg/DiagnosticArray"))
-    assert set(diag) == {"", "diagnostic_msgs/DiagnosticStatus", "diagnostic_msgs/KeyValue",
-                         "std_msgs/Header", "builtin_interfaces/Time"}
+    assert set(diag) == {
+        "",
+        "diagnostic_msgs/DiagnosticStatus",
+        "diagnostic_msgs/KeyValue",
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+    }
     assert "DiagnosticStatus[] status" in diag[""]
     assert "byte ERROR=2" in diag["diagnostic_msgs/DiagnosticStatus"]
     assert "KeyValue[] values" in diag["diagnostic_msgs/DiagnosticStatus"]
@@ -215,8 +266,10 @@ def test_obstacle_markers_round_trip_and_refuse_other_shapes():
 
     from wpg_msgs_py.convert import obstacle_markers, obstacles_from_markers
 
-    shapes = [{"circle": {"center": [0.4, -0.1], "radius": 0.12}},
-              {"polygon": [[1.0, 0.0], [1.2, 0.0], [1.1, 0.3]]}]
+    shapes = [
+        {"circle": {"center": [0.4, -0.1], "radius": 0.12}},
+        {"polygon": [[1.0, 0.0], [1.2, 0.0], [1.1, 0.3]]},
+    ]
     msg = obstacle_markers(shapes)
     assert msg.markers[0].action == Marker.DELETEALL
     assert msg.markers[1].type == Marker.CYLINDER and msg.markers[1].scale.x == pytest.approx(0.24)

@@ -8,8 +8,15 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from wpg_msgs_py.pipeline import (PipelineError, base_from_msg, base_pose_cdr, base_pose_msg,
-                              tasks_cdr, tasks_from_msg, tasks_msg)
+from wpg_msgs_py.pipeline import (
+    PipelineError,
+    base_from_msg,
+    base_pose_cdr,
+    base_pose_msg,
+    tasks_cdr,
+    tasks_from_msg,
+    tasks_msg,
+)
 
 T_NS = 10_000_000
 
@@ -21,12 +28,15 @@ def test_task_stack_bytes_are_the_message(rng, support):
     msg = tasks_msg(37, T_NS, com, support, feet)
     data = tasks_cdr(37, T_NS, com, support, feet)
     assert deserialize_message(data, MultiDOFJointTrajectory) == msg
-    for parsed in (tasks_from_msg(msg, T_NS), tasks_from_msg(data, T_NS),
-                   tasks_from_msg(serialize_message(msg), T_NS)):
+    for parsed in (
+        tasks_from_msg(msg, T_NS),
+        tasks_from_msg(data, T_NS),
+        tasks_from_msg(serialize_message(msg), T_NS),
+    ):
         j, c, sup, f = parsed
         assert (j, sup) == (37, support)
         np.testing.assert_array_equal(c, com)
-        for s in feet:                    # yaw through the quaternion: wrapped to (-pi, pi]
+        for s in feet:  # yaw through the quaternion: wrapped to (-pi, pi]
             np.testing.assert_allclose(f[s][:3], feet[s][:3], rtol=0, atol=0)
             d = f[s][3] - feet[s][3]
             assert abs(math.remainder(d, 2 * math.pi)) < 1e-12
@@ -34,8 +44,10 @@ def test_task_stack_bytes_are_the_message(rng, support):
 
 def test_task_stack_with_a_nan_target_is_refused_in_both_forms():
     feet = {s: np.zeros(4) for s in ("left", "right")}
-    for data in (tasks_msg(1, T_NS, [0.0, np.nan, 0.27], "left", feet),
-                 tasks_cdr(1, T_NS, [0.0, np.nan, 0.27], "left", feet)):
+    for data in (
+        tasks_msg(1, T_NS, [0.0, np.nan, 0.27], "left", feet),
+        tasks_cdr(1, T_NS, [0.0, np.nan, 0.27], "left", feet),
+    ):
         with pytest.raises(PipelineError, match="non-finite"):
             tasks_from_msg(data, T_NS)
     with pytest.raises(PipelineError, match="not a plain CDR"):

@@ -17,13 +17,31 @@ ALLOWED = {
     "wpg_ros.runtime": {"wpg_ros.runtime", "wpg_ros.recording", "wpg_msgs_py", "wpg_core"},
     "wpg_ros.hal": {"wpg_ros.hal", "wpg_ros.runtime", "wpg_msgs_py", "wpg_core"},
     "wpg_ros.nodes": {"wpg_ros.runtime", "wpg_ros.recording", "wpg_msgs_py", "wpg_core"},
-    "wpg_ros.cli": {"wpg_ros.cli", "wpg_ros.nodes", "wpg_ros.hal", "wpg_ros.runtime",
-                    "wpg_ros.recording", "wpg_msgs_py", "wpg_core"},
+    "wpg_ros.cli": {
+        "wpg_ros.cli",
+        "wpg_ros.nodes",
+        "wpg_ros.hal",
+        "wpg_ros.runtime",
+        "wpg_ros.recording",
+        "wpg_msgs_py",
+        "wpg_core",
+    },
 }
 #: ROS client libraries and message packages: never in wpg_core
-ROS = ("rclpy", "rosidl", "builtin_interfaces", "std_msgs", "geometry_msgs", "sensor_msgs",
-       "diagnostic_msgs", "trajectory_msgs", "visualization_msgs", "rosgraph_msgs",
-       "rcl_interfaces", "mcap_ros2")
+ROS = (
+    "rclpy",
+    "rosidl",
+    "builtin_interfaces",
+    "std_msgs",
+    "geometry_msgs",
+    "sensor_msgs",
+    "diagnostic_msgs",
+    "trajectory_msgs",
+    "visualization_msgs",
+    "rosgraph_msgs",
+    "rcl_interfaces",
+    "mcap_ros2",
+)
 
 
 def module_name(path: Path) -> str:
@@ -62,7 +80,7 @@ def imports(path: Path) -> set[str]:
                 up = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join([*up, base] if base else up)
             out.add(base)
-            out.update(f"{base}.{a.name}" for a in node.names)   # `from pkg import module`
+            out.update(f"{base}.{a.name}" for a in node.names)  # `from pkg import module`
     return out
 
 
@@ -104,7 +122,7 @@ def test_no_import_cycle_in_src():
     stack: list[str] = []
     cycles = []
 
-    def visit(v: str) -> None:          # Tarjan's strongly connected components
+    def visit(v: str) -> None:  # Tarjan's strongly connected components
         index[v] = low[v] = len(index)
         stack.append(v)
         for w in graph[v]:

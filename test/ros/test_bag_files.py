@@ -26,8 +26,15 @@ def test_bag_opens_with_rosbags(path: Path):
 
     with AnyReader([path]) as reader:
         topics = {c.topic: c for c in reader.connections}
-        for name in ("/joint_commands", "/wpg/footsteps", "/landmark", "/wpg/zmp/real",
-                     "/wpg/zmp/real_stage1", "/joint_states", "/diagnostics"):
+        for name in (
+            "/joint_commands",
+            "/wpg/footsteps",
+            "/landmark",
+            "/wpg/zmp/real",
+            "/wpg/zmp/real_stage1",
+            "/joint_states",
+            "/diagnostics",
+        ):
             assert name in topics, name
         assert topics["/joint_commands"].msgtype == "sensor_msgs/msg/JointState"
         qos = topics["/wpg/footsteps"].ext.offered_qos_profiles[0]

@@ -27,16 +27,15 @@ def launches(monkeypatch):
 def test_demo_accepts_the_mujoco_backend(tmp_path, launches, capsys):
     from wpg_ros.hal.backends import BACKENDS, MujocoBackend
 
-    assert isinstance(BACKENDS["mujoco"](), MujocoBackend)       # builds without arguments
+    assert isinstance(BACKENDS["mujoco"](), MujocoBackend)  # builds without arguments
     status = wpg(["demo", "--backend", "mujoco", "--out", str(tmp_path / "m")])
     err = capsys.readouterr().err
-    assert "--backend" not in err, err                           # the backend check passed
-    assert status == 1 and "stub launcher" in err                # ... and the launcher was called
+    assert "--backend" not in err, err  # the backend check passed
+    assert status == 1 and "stub launcher" in err  # ... and the launcher was called
     assert len(launches) == 1 and launches[0]["hal_params"]["backend"] == "mujoco"
 
 
-def test_demo_refuses_an_unavailable_backend_in_one_line(tmp_path, launches, monkeypatch,
-                                                         capsys):
+def test_demo_refuses_an_unavailable_backend_in_one_line(tmp_path, launches, monkeypatch, capsys):
     from wpg_ros.hal import backends
 
     def unavailable(*args, **kwargs):

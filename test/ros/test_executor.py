@@ -11,9 +11,9 @@ from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Int32
 
+from wpg_msgs_py.qos import PIPELINE
 from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.executor import LeanExecutor
-from wpg_msgs_py.qos import PIPELINE
 
 
 @pytest.fixture
@@ -40,8 +40,12 @@ def test_messages_arrive_once_and_in_order_between_two_nodes(ctx):
     b = rclpy.create_node("lean_b", context=ctx)
     got, with_info = [], []
     b.create_subscription(Int32, "/lean/n", lambda m: got.append(m.data), PIPELINE)
-    b.create_subscription(Int32, "/lean/n", lambda m, info: with_info.append(
-        (m.data, info["source_timestamp"])), PIPELINE)
+    b.create_subscription(
+        Int32,
+        "/lean/n",
+        lambda m, info: with_info.append((m.data, info["source_timestamp"])),
+        PIPELINE,
+    )
     pub = a.create_publisher(Int32, "/lean/n", PIPELINE)
     ex.add_node(a)
     ex.add_node(b)
@@ -52,12 +56,12 @@ def test_messages_arrive_once_and_in_order_between_two_nodes(ctx):
         if i % 5 == 0:
             ex.spin_once(timeout_sec=0.0)
     _spin_until(ex, lambda: len(got) == len(sent) and len(with_info) == len(sent))
-    assert got == sent                              # reliable, depth 10: none lost, in order
+    assert got == sent  # reliable, depth 10: none lost, in order
     assert [d for d, _ in with_info] == sent
-    assert all(t > 0 for _, t in with_info)         # MessageInfo reaches two-argument callbacks
+    assert all(t > 0 for _, t in with_info)  # MessageInfo reaches two-argument callbacks
     for _ in range(5):
         ex.spin_once(timeout_sec=0.01)
-    assert len(got) == len(sent)                    # and nothing twice
+    assert len(got) == len(sent)  # and nothing twice
 
 
 def test_timer_guard_condition_and_async_callback(ctx):
@@ -70,12 +74,13 @@ def test_timer_guard_condition_and_async_callback(ctx):
 
     async def coroutine_callback():
         awaited.append(True)
+
     async_timer = node.create_timer(0.02, coroutine_callback)
-    threading.Timer(0.05, gc.trigger).start()       # another thread wakes the executor
+    threading.Timer(0.05, gc.trigger).start()  # another thread wakes the executor
     _spin_until(ex, lambda: len(ticks) >= 10 and woken and awaited)
     node.destroy_timer(async_timer)
-    ex.spin_once(timeout_sec=0.0)                   # runs the last coroutine still pending
-    assert woken == [threading.get_ident()]         # the callback ran in the spinning thread
+    ex.spin_once(timeout_sec=0.0)  # runs the last coroutine still pending
+    assert woken == [threading.get_ident()]  # the callback ran in the spinning thread
     # a 10 ms timer is called once per period (a late call may be followed closely by the next
     # on schedule, so count calls against elapsed periods rather than look at gaps)
     assert len(ticks) - 1 <= (ticks[-1] - ticks[0]) / 0.01 + 1
@@ -83,9 +88,12 @@ def test_timer_guard_condition_and_async_callback(ctx):
 
 def test_service_call_resolves_its_future(ctx):
     ex = LeanExecutor(context=ctx)
-    server = rclpy.create_node("lean_server", context=ctx,
-                               parameter_overrides=[rclpy.parameter.Parameter("gain", value=2.5)],
-                               automatically_declare_parameters_from_overrides=True)
+    server = rclpy.create_node(
+        "lean_server",
+        context=ctx,
+        parameter_overrides=[rclpy.parameter.Parameter("gain", value=2.5)],
+        automatically_declare_parameters_from_overrides=True,
+    )
     client_node = rclpy.create_node("lean_client", context=ctx)
     ex.add_node(server)
     ex.add_node(client_node)
@@ -106,12 +114,13 @@ def test_shutdown_ends_spin(ctx):
     def run():
         try:
             ex.spin()
-        except ExternalShutdownException:          # what rclpy's executors raise too
+        except ExternalShutdownException:  # what rclpy's executors raise too
             pass
         done.set()
+
     threading.Thread(target=run, daemon=True).start()
     time.sleep(0.2)
-    assert not done.is_set()                        # spin blocks while nothing happens
+    assert not done.is_set()  # spin blocks while nothing happens
     rclpy.shutdown(context=ctx)
     assert done.wait(5.0), "spin() did not return on shutdown"
 

@@ -8,9 +8,17 @@ from rosbags.highlevel import AnyReader
 
 from wpg_ros.cli.main import main as wpg
 
-CONTRACT_KEYS = {"samples", "sample_time", "compute_time_s", "zmp_error_stage1",
-                 "zmp_error_stage2", "support_margin_min", "joint_limit_violations",
-                 "gaze_error_max_deg", "foot_placement_error_max"}
+CONTRACT_KEYS = {
+    "samples",
+    "sample_time",
+    "compute_time_s",
+    "zmp_error_stage1",
+    "zmp_error_stage2",
+    "support_margin_min",
+    "joint_limit_violations",
+    "gaze_error_max_deg",
+    "foot_placement_error_max",
+}
 
 
 def _table(tmp_path: Path, steps: str) -> Path:
@@ -19,11 +27,14 @@ def _table(tmp_path: Path, steps: str) -> Path:
     return f
 
 
-@pytest.mark.parametrize("steps, words", [
-    ("  - [0.0, 0.1125, 0]\n  - [.nan, -0.1125, 0]\n", "sx = nan"),
-    ("  - [0.0, 0.1125, 0]\n  - [0.40, -0.1125, 0]\n", "reach"),
-    ("  - [0.0, 0.1125, 0]\n  - [0.05, 0.05, 0]\n", "step 2"),
-])
+@pytest.mark.parametrize(
+    "steps, words",
+    [
+        ("  - [0.0, 0.1125, 0]\n  - [.nan, -0.1125, 0]\n", "sx = nan"),
+        ("  - [0.0, 0.1125, 0]\n  - [0.40, -0.1125, 0]\n", "reach"),
+        ("  - [0.0, 0.1125, 0]\n  - [0.05, 0.05, 0]\n", "step 2"),
+    ],
+)
 def test_bad_table_refused_in_one_line_before_any_file(tmp_path, capsys, steps, words):
     out = tmp_path / "out"
     status = wpg(["generate", "--footsteps", str(_table(tmp_path, steps)), "--out", str(out)])
@@ -40,12 +51,25 @@ def test_short_walk_writes_mcap_summary_and_plots(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert CONTRACT_KEYS <= set(summary)
     assert summary["joint_limit_violations"] == 0
-    assert {p.name for p in (out / "plots").iterdir()} >= {"x.png", "y.png", "top.png",
-                                                          "strip.png", "zmp_error.png"}
-    with AnyReader([out / "run.mcap"]) as bag:          # the independent reader
+    assert {p.name for p in (out / "plots").iterdir()} >= {
+        "x.png",
+        "y.png",
+        "top.png",
+        "strip.png",
+        "zmp_error.png",
+    }
+    with AnyReader([out / "run.mcap"]) as bag:  # the independent reader
         topics = {c.topic for c in bag.connections}
         n = sum(1 for c, _, _ in bag.messages() if c.topic == "/joint_commands")
-    assert {"/joint_commands", "/wpg/zmp/reference", "/wpg/zmp/preview", "/wpg/zmp/real",
-            "/wpg/com/reference", "/wpg/com/corrected", "/wpg/base_pose",
-            "/wpg/footsteps", "/landmark"} <= topics
+    assert {
+        "/joint_commands",
+        "/wpg/zmp/reference",
+        "/wpg/zmp/preview",
+        "/wpg/zmp/real",
+        "/wpg/com/reference",
+        "/wpg/com/corrected",
+        "/wpg/base_pose",
+        "/wpg/footsteps",
+        "/landmark",
+    } <= topics
     assert n == summary["samples"]

@@ -11,10 +11,25 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from wpg_msgs_py import topics as T
-from wpg_msgs_py.convert import (joint_positions, joint_state, point_from_msg, point_stamped,
-                                 pose_array_from_soles, pose_stamped_from_xytheta,
-                                 soles_from_pose_array, time_to_ns, xytheta_from_pose)
-from wpg_ros.recording.mcap_io import McapError, McapRosWriter, cdr_length, channel_info, read_messages, serialize
+from wpg_msgs_py.convert import (
+    joint_positions,
+    joint_state,
+    point_from_msg,
+    point_stamped,
+    pose_array_from_soles,
+    pose_stamped_from_xytheta,
+    soles_from_pose_array,
+    time_to_ns,
+    xytheta_from_pose,
+)
+from wpg_ros.recording.mcap_io import (
+    McapError,
+    McapRosWriter,
+    cdr_length,
+    channel_info,
+    read_messages,
+    serialize,
+)
 
 N = 20
 
@@ -29,10 +44,23 @@ def _write_sample(path, rng):
             ns = k * 10_000_000
             w.write(T.JOINT_COMMANDS.name, joint_state(q[k], ns * 1e-9), ns)
             w.write(T.ZMP_REFERENCE.name, point_stamped(zmp[k], ns * 1e-9), ns)
-            w.write(T.BASE_POSE.name, pose_stamped_from_xytheta(0.01 * k, 0.0, 0.02 * k, ns * 1e-9), ns)
-        w.write(T.DIAGNOSTICS.name, DiagnosticArray(status=[DiagnosticStatus(
-            level=DiagnosticStatus.WARN, name="wpg: test", message="hé",
-            values=[KeyValue(key="k", value="v")])]), N * 10_000_000)
+            w.write(
+                T.BASE_POSE.name, pose_stamped_from_xytheta(0.01 * k, 0.0, 0.02 * k, ns * 1e-9), ns
+            )
+        w.write(
+            T.DIAGNOSTICS.name,
+            DiagnosticArray(
+                status=[
+                    DiagnosticStatus(
+                        level=DiagnosticStatus.WARN,
+                        name="wpg: test",
+                        message="hé",
+                        values=[KeyValue(key="k", value="v")],
+                    )
+                ]
+            ),
+            N * 10_000_000,
+        )
     return q, zmp
 
 
@@ -52,8 +80,10 @@ def test_written_file_is_complete_and_atomic(tmp_path, rng):
         profiles = yaml.safe_load(ch["metadata"]["offered_qos_profiles"])
         assert isinstance(profiles, list) and profiles[0]["reliability"] == "reliable"
         assert ch["metadata"]["topic_type_hash"].startswith("RIHS01_")
-    assert yaml.safe_load(info["/landmark"]["metadata"]["offered_qos_profiles"])[0]["durability"] \
+    assert (
+        yaml.safe_load(info["/landmark"]["metadata"]["offered_qos_profiles"])[0]["durability"]
         == "transient_local"
+    )
     bag = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
     assert bag["version"] == 9 and bag["storage_identifier"] == "mcap"
     assert bag["message_count"] == 3 * N + 3
@@ -75,12 +105,15 @@ def test_rosbags_anyreader_reads_values(tmp_path, rng):
     np.testing.assert_array_equal(np.array([m.position for _, m in cmds]), q)
     assert list(cmds[0][1].name) == list(joint_state(q[0]).name)
     np.testing.assert_array_equal(
-        np.array([[m.point.x, m.point.y, m.point.z] for _, m in got[T.ZMP_REFERENCE.name]]), zmp)
+        np.array([[m.point.x, m.point.y, m.point.z] for _, m in got[T.ZMP_REFERENCE.name]]), zmp
+    )
     diag = got[T.DIAGNOSTICS.name][0][1]
     assert diag.status[0].message == "hé" and diag.status[0].level == 1
 
 
-@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # read_ros2_messages imports a deprecated shim
+@pytest.mark.filterwarnings(
+    "ignore::DeprecationWarning"
+)  # read_ros2_messages imports a deprecated shim
 def test_mcap_ros2_reader_reads_values(tmp_path, rng):
     from mcap_ros2.reader import read_ros2_messages
 
@@ -138,9 +171,14 @@ def test_serialize_trims_rclpy_padding():
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    cases = [joint_state(np.arange(22) * 0.1, 0.5), JointState(name=["x"], effort=[2.0]),
-             JointState(), point_stamped([1, 2, 3]), pose_array_from_soles([[0, 0, 0]] * 3),
-             DiagnosticArray(status=[DiagnosticStatus(name="é", values=[KeyValue(key="a")])])]
+    cases = [
+        joint_state(np.arange(22) * 0.1, 0.5),
+        JointState(name=["x"], effort=[2.0]),
+        JointState(),
+        point_stamped([1, 2, 3]),
+        pose_array_from_soles([[0, 0, 0]] * 3),
+        DiagnosticArray(status=[DiagnosticStatus(name="é", values=[KeyValue(key="a")])]),
+    ]
     for msg in cases:
         data = serialize(msg)
         assert len(data) == cdr_length(msg) <= len(serialize_message(msg))
@@ -159,18 +197,22 @@ def test_write_speed_800_samples_12_topics(tmp_path):
         t = k * 0.01
         ns = k * 10_000_000
         msgs += [(s.name, point_stamped([t, 0.05, 0.27], t), ns) for s in streams]
-        msgs += [(T.JOINT_COMMANDS.name, joint_state(np.zeros(22), t), ns),
-                 (T.JOINT_STATES.name, joint_state(np.zeros(22), t), ns),
-                 (T.BASE_POSE.name, pose_stamped_from_xytheta(t, 0, 0, t), ns),
-                 (T.BASE_POSE_MEASURED.name, pose_stamped_from_xytheta(t, 0, 0, t), ns),
-                 (T.LANDMARK.name, point_stamped([1, 1, 0.5], t), ns),
-                 (T.GOAL_POSE.name, pose_stamped_from_xytheta(1, 0, 0, t), ns),
-                 (T.FOOTSTEPS.name, pose_array_from_soles([[0, 0, 0], [0.05, 0.1, 0]] * 4, t), ns)]
+        msgs += [
+            (T.JOINT_COMMANDS.name, joint_state(np.zeros(22), t), ns),
+            (T.JOINT_STATES.name, joint_state(np.zeros(22), t), ns),
+            (T.BASE_POSE.name, pose_stamped_from_xytheta(t, 0, 0, t), ns),
+            (T.BASE_POSE_MEASURED.name, pose_stamped_from_xytheta(t, 0, 0, t), ns),
+            (T.LANDMARK.name, point_stamped([1, 1, 0.5], t), ns),
+            (T.GOAL_POSE.name, pose_stamped_from_xytheta(1, 0, 0, t), ns),
+            (T.FOOTSTEPS.name, pose_array_from_soles([[0, 0, 0], [0.05, 0.1, 0]] * 4, t), ns),
+        ]
     t0 = time.perf_counter()
     with McapRosWriter(tmp_path / "speed.mcap") as w:
         for topic, msg, ns in msgs:
             w.write(topic, msg, ns)
     dt = time.perf_counter() - t0
-    print(f"\nMcapRosWriter: {len(msgs)} messages in {dt * 1e3:.0f} ms "
-          f"({dt / len(msgs) * 1e6:.1f} us/message)")
+    print(
+        f"\nMcapRosWriter: {len(msgs)} messages in {dt * 1e3:.0f} ms "
+        f"({dt / len(msgs) * 1e6:.1f} us/message)"
+    )
     assert w.message_count == n * 12

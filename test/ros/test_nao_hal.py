@@ -1,19 +1,19 @@
-"""nao_hal: limits, rate limits, NaN refusal, watchdog, /diagnostics -- over DDS, HAL in its own process."""
+"""nao_hal: limits, rate limits, NaN refusal, watchdog, /diagnostics -- over DDS, HAL in its own
+process."""
 
 import numpy as np
 import pytest
+import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
 
-from wpg_testing.ros import ros_graph, start_hal
-from wpg_core.model import NaoModel
 from wpg_core.joints import JOINT_NAMES
-import rclpy
-
+from wpg_core.model import NaoModel
 from wpg_msgs_py.convert import joint_positions, joint_state, time_to_ns
 from wpg_msgs_py.topics import CLOCK_TOPIC, JOINT_COMMANDS
 from wpg_ros.hal.backends import BackendError, KinematicBackend, make_backend
 from wpg_ros.hal.safety import SafetyFilter
+from wpg_testing.ros import ros_graph, start_hal
 
 MODEL = NaoModel()
 T = 0.01
@@ -22,11 +22,12 @@ J = JOINT_NAMES.index
 
 # --------------------------------------------------------------------------- in-process units
 
+
 def test_safety_filter_clamps_and_rate_limits():
     f = SafetyFilter(MODEL.lower, MODEL.upper, MODEL.velocity_limit, np.zeros(22))
     target = np.zeros(22)
-    target[J("RKneePitch")] = 10.0           # far above the 130 deg limit
-    target[J("HeadYaw")] = 0.001              # a small move: not limited
+    target[J("RKneePitch")] = 10.0  # far above the 130 deg limit
+    target[J("HeadYaw")] = 0.001  # a small move: not limited
     r = f.step(target, T)
     assert r.clamped == ["RKneePitch"] and r.rate_limited == ["RKneePitch"]
     assert r.sent[J("RKneePitch")] == pytest.approx(MODEL.velocity_limit[J("RKneePitch")] * T)
@@ -51,13 +52,14 @@ def test_backends():
 
 # --------------------------------------------------------------------------- over DDS
 
+
 def test_hal_clamps_out_of_limit_command():
     with ros_graph() as (env, procs, probe):
         hal = start_hal(procs, probe)
         clock = probe.subscribe(CLOCK_TOPIC)
         q = np.zeros(22)
-        q[J("RKneePitch")] = 3.0            # > 130 deg
-        q[J("LShoulderRoll")] = -1.0        # < 0 deg
+        q[J("RKneePitch")] = 3.0  # > 130 deg
+        q[J("LShoulderRoll")] = -1.0  # < 0 deg
         upper, lower = MODEL.upper[J("RKneePitch")], MODEL.lower[J("LShoulderRoll")]
         for _ in range(200):
             got = hal.send(q)
@@ -79,10 +81,14 @@ def test_hal_rate_limits_a_jump():
         hal = start_hal(procs, probe)
         q0 = hal.q.copy()
         target = q0.copy()
-        target[J("RHipPitch")] = -1.5       # within limits, a 1.5 rad jump
+        target[J("RHipPitch")] = -1.5  # within limits, a 1.5 rad jump
         before = len(hal.states)
         hal.send(target)
-        moved = [m for m in hal.states[before:] if abs(m.position[J("RHipPitch")] - q0[J("RHipPitch")]) > 0]
+        moved = [
+            m
+            for m in hal.states[before:]
+            if abs(m.position[J("RHipPitch")] - q0[J("RHipPitch")]) > 0
+        ]
         first = moved[0] if moved else hal.states[-1]
         step = MODEL.velocity_limit[J("RHipPitch")] * T
         assert first.position[J("RHipPitch")] == pytest.approx(q0[J("RHipPitch")] - step)
@@ -93,7 +99,7 @@ def test_hal_holds_on_nan_and_unknown_names():
     with ros_graph() as (env, procs, probe):
         hal = start_hal(procs, probe)
         q = np.zeros(22)
-        q[J("HeadYaw")] = 0.05              # reachable in one tick
+        q[J("HeadYaw")] = 0.05  # reachable in one tick
         held = hal.send(q, ticks=2)
         assert held[J("HeadYaw")] == pytest.approx(0.05)
         bad = joint_state(q)
@@ -131,8 +137,9 @@ def test_hal_watchdog_holds_and_warns(mode):
             return None
 
         # silence: the watchdog fires after 3 periods, ticks go on, the posture is held
-        probe.spin_until(lambda: watchdog_after_commands() is not None,
-                         what="a watchdog WARN after our commands")
+        probe.spin_until(
+            lambda: watchdog_after_commands() is not None, what="a watchdog WARN after our commands"
+        )
         s = watchdog_after_commands()
         assert s.level == DiagnosticStatus.WARN
         assert "no /joint_commands for 3 periods" in s.message
@@ -146,11 +153,13 @@ def test_a_second_commander_is_refused_with_an_error_and_a_hold():
     last safe posture; its commands (10 rad, valid names) do not move the robot."""
     with ros_graph() as (env, procs, probe):
         hal = start_hal(procs, probe)
-        q0 = hal.send(hal.q.copy())                      # the probe commands: fine
-        intruder = rclpy.create_node("intruder", context=probe.context,
-                                     start_parameter_services=False)
-        pub = intruder.create_publisher(JOINT_COMMANDS.type, JOINT_COMMANDS.name,
-                                        JOINT_COMMANDS.qos)
+        q0 = hal.send(hal.q.copy())  # the probe commands: fine
+        intruder = rclpy.create_node(
+            "intruder", context=probe.context, start_parameter_services=False
+        )
+        pub = intruder.create_publisher(
+            JOINT_COMMANDS.type, JOINT_COMMANDS.name, JOINT_COMMANDS.qos
+        )
         s = hal.wait_status(DiagnosticStatus.ERROR, "2 publishers on /joint_commands")
         assert "holding the last safe posture" in s.message  # (names: as far as the graph knows)
         bad = q0.copy()

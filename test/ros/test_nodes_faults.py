@@ -45,17 +45,25 @@ def test_planner_refuses_nan_goal_and_unreachable_steps():
         assert "/goal_pose refused" in msg and "nan" in msg, msg
         # a 40 cm step: beyond the legs' reach
         g.publish(FOOTSTEP_GOALS, pose_array_from_soles([(0.4, 0.1, 0.0), (0.4, 0.0, 0.0)]))
-        g.spin_until(lambda: any("leg reach" in s.message for s in
-                                 g.status("footstep_planner", DiagnosticStatus.ERROR)),
-                     "an ERROR about the leg reach")
+        g.spin_until(
+            lambda: any(
+                "leg reach" in s.message
+                for s in g.status("footstep_planner", DiagnosticStatus.ERROR)
+            ),
+            "an ERROR about the leg reach",
+        )
         # crossing feet
         g.publish(FOOTSTEP_GOALS, pose_array_from_soles([(0.05, 0.1, 0.0), (0.05, 0.2, 0.0)]))
-        g.spin_until(lambda: any("cross" in s.message or "overlap" in s.message for s in
-                                 g.status("footstep_planner", DiagnosticStatus.ERROR)),
-                     "an ERROR about crossing feet")
+        g.spin_until(
+            lambda: any(
+                "cross" in s.message or "overlap" in s.message
+                for s in g.status("footstep_planner", DiagnosticStatus.ERROR)
+            ),
+            "an ERROR about crossing feet",
+        )
         g.spin_for(0.3)
         assert plans == [], "a refused goal must not be planned"
-        assert planner.state.plan is None            # still standing
+        assert planner.state.plan is None  # still standing
         # a good goal afterwards is planned
         g.publish(GOAL_POSE, pose_stamped_from_xytheta(0.1, 0.05, 0.0))
         g.spin_until(lambda: plans, "a plan")
@@ -67,7 +75,7 @@ def test_head_tracker_unreachable_landmark_warns_and_aims_within_range():
         tracker = g.add("head_tracker")
         aims = g.listen(GAZE_TARGET)
         feet = {"right": np.zeros(4), "left": np.array([0.0, 0.1, 0.0, 0.0])}
-        g.publish(LANDMARK, point_stamped([-2.0, 0.05, 0.4], 0.0))        # behind the robot
+        g.publish(LANDMARK, point_stamped([-2.0, 0.05, 0.4], 0.0))  # behind the robot
         g.spin_until(lambda: np.allclose(tracker.gaze.landmark, [-2.0, 0.05, 0.4]), "landmark")
         for j in range(5):
             g.publish(STAGE1_TASKS, tasks_msg(j, T_NS, [0.0, 0.05, 0.27], "right", feet))
@@ -81,9 +89,13 @@ def test_head_tracker_unreachable_landmark_warns_and_aims_within_range():
             ang = np.arccos(np.clip(u @ v / np.linalg.norm(u) / np.linalg.norm(v), -1, 1))
             assert ang <= tracker.gaze.step + 1e-9
         # NaN landmark: ERROR, ignored
-        g.publish(LANDMARK, point_stamped([0.0, 0.0, 0.0], 0.0).__class__(
-            header=point_stamped([0, 0, 0]).header,
-            point=type(point_stamped([0, 0, 0]).point)(x=float("nan"), y=0.0, z=0.0)))
+        g.publish(
+            LANDMARK,
+            point_stamped([0.0, 0.0, 0.0], 0.0).__class__(
+                header=point_stamped([0, 0, 0]).header,
+                point=type(point_stamped([0, 0, 0]).point)(x=float("nan"), y=0.0, z=0.0),
+            ),
+        )
         g.spin_until(lambda: g.status("head_tracker", DiagnosticStatus.ERROR), "an ERROR")
         assert np.allclose(tracker.gaze.landmark, [-2.0, 0.05, 0.4])
 
@@ -97,7 +109,7 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
         feet = {"right": np.zeros(4), "left": np.array([0.0, 0.1, 0.0, 0.0])}
         zc = pik.pattern.com_height
         com = [0.0, 0.05, zc]
-        for j in range(3):                                    # standing: fine
+        for j in range(3):  # standing: fine
             g.publish(GAZE_TARGET, point_stamped([1.0, 1.0, 0.5], j * 0.01))
             g.publish(STAGE2_TASKS, tasks_msg(j, T_NS, com, "right", feet))
         g.spin_until(lambda: len(cmds) >= 3, "3 commands")
@@ -109,13 +121,14 @@ def test_pik_fault_holds_last_safe_posture(fault, nao):
         err = g.status("pik_stage2", DiagnosticStatus.ERROR)
         assert err, "no ERROR on /diagnostics"
         text = err[-1].message
-        assert ("did not converge" in text) if fault == "no_convergence" else (
-            "non-finite" in text), text
+        assert (
+            ("did not converge" in text) if fault == "no_convergence" else ("non-finite" in text)
+        ), text
         assert "holding the last safe posture" in text
         held = [joint_positions(c) for c in cmds[3:]]
         last_good = joint_positions(cmds[2])
-        np.testing.assert_allclose(last_good, q0[7:], atol=1e-9)   # standing: (nearly) still
-        for q in held:                                        # the last safe posture, held
+        np.testing.assert_allclose(last_good, q0[7:], atol=1e-9)  # standing: (nearly) still
+        for q in held:  # the last safe posture, held
             np.testing.assert_array_equal(q, last_good)
         for c in cmds:
             q = joint_positions(c)

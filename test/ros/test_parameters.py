@@ -11,8 +11,13 @@ from rclpy.parameter import Parameter
 from wpg_ros.runtime import env as wenv
 from wpg_ros.runtime.launch import NODES
 from wpg_ros.runtime.node_base import WpgNode
-from wpg_ros.runtime.parameters import (DESCRIPTORS, HAL_PARAMS, NODES_PARAMS, load_descriptors,
-                                        load_params_section)
+from wpg_ros.runtime.parameters import (
+    DESCRIPTORS,
+    HAL_PARAMS,
+    NODES_PARAMS,
+    load_descriptors,
+    load_params_section,
+)
 
 NOT_NODES = (DESCRIPTORS, "wpg_demo")
 
@@ -28,10 +33,10 @@ def _sections(path):
 def test_every_parameter_has_a_descriptor_its_default_obeys(path):
     specs = load_descriptors(path)
     sections = _sections(path)
-    assert set(sections) <= set(NODES)           # one section per node of the suite
+    assert set(sections) <= set(NODES)  # one section per node of the suite
     for section in sections:
         for name, default in load_params_section(path, section).items():
-            if name == "use_sim_time":           # rclpy's own
+            if name == "use_sim_time":  # rclpy's own
                 continue
             spec = specs[name]
             assert spec["description"], name
@@ -54,8 +59,12 @@ def context():
 
 
 def _hal(ctx, **overrides):
-    return WpgNode("nao_hal", params_file=HAL_PARAMS, context=ctx, parameter_overrides=[
-        Parameter(k, value=v) for k, v in overrides.items()])
+    return WpgNode(
+        "nao_hal",
+        params_file=HAL_PARAMS,
+        context=ctx,
+        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
+    )
 
 
 def test_declared_read_only_with_description_and_range(context):
@@ -67,12 +76,19 @@ def test_declared_read_only_with_description_and_range(context):
     node.destroy_node()
 
 
-@pytest.mark.parametrize("overrides, error, text", [
-    ({"watchdog_periods": 0}, InvalidParameterValueException, "watchdog_periods"),
-    ({"period": -0.01}, InvalidParameterValueException, "period"),
-    ({"mode": "fast"}, InvalidParameterValueException, "mode must be one of lockstep, realtime"),
-    ({"period": "abc"}, InvalidParameterTypeException, "period"),
-])
+@pytest.mark.parametrize(
+    "overrides, error, text",
+    [
+        ({"watchdog_periods": 0}, InvalidParameterValueException, "watchdog_periods"),
+        ({"period": -0.01}, InvalidParameterValueException, "period"),
+        (
+            {"mode": "fast"},
+            InvalidParameterValueException,
+            "mode must be one of lockstep, realtime",
+        ),
+        ({"period": "abc"}, InvalidParameterTypeException, "period"),
+    ],
+)
 def test_a_bad_value_is_refused_naming_the_parameter(context, overrides, error, text):
     with pytest.raises(error, match=text) as info:
         _hal(context, **overrides)

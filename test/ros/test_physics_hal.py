@@ -12,7 +12,7 @@ from wpg_ros.hal.backends import make_backend  # noqa: E402
 from wpg_testing.ros import ros_graph, start_hal  # noqa: E402
 
 _NAO = NaoModel()
-WEIGHT = _NAO.total_mass * _NAO.gravity          # N: the robot standing still on its FSRs
+WEIGHT = _NAO.total_mass * _NAO.gravity  # N: the robot standing still on its FSRs
 
 T = 0.01
 
@@ -22,7 +22,7 @@ def test_watchdog_hold_keeps_the_robot_up(stance_q):
     backend = make_backend("mujoco")
     q = backend.reset(stance_q[7:])
     z0 = backend.base_pose().translation[2]
-    for _ in range(200):                                       # 2 s
+    for _ in range(200):  # 2 s
         q = backend.apply(stance_q[7:], T)
     base = backend.base_pose()
     assert abs(base.translation[2] - z0) < 5e-3
@@ -37,15 +37,25 @@ def test_nao_hal_publishes_physics_sensors():
     from wpg_msgs_py.topics import BASE_POSE_MEASURED, FOOT_WRENCH, FSR, IMU
 
     with ros_graph() as (env, procs, probe):
-        subs = {t.name: probe.subscribe(t) for t in (FSR, IMU, BASE_POSE_MEASURED,
-                                                     *FOOT_WRENCH.values())}
+        subs = {
+            t.name: probe.subscribe(t)
+            for t in (FSR, IMU, BASE_POSE_MEASURED, *FOOT_WRENCH.values())
+        }
         hal = start_hal(procs, probe, backend="mujoco")
         for _ in range(20):
             hal.send(np.zeros(22))
         probe.spin_until(lambda: all(subs.values()), what="physics sensor topics")
         fsr = subs[FSR.name][-1]
-        assert list(fsr.name) == ["LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR",
-                                  "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"]
+        assert list(fsr.name) == [
+            "LFsrFL",
+            "LFsrFR",
+            "LFsrRL",
+            "LFsrRR",
+            "RFsrFL",
+            "RFsrFR",
+            "RFsrRL",
+            "RFsrRR",
+        ]
         assert sum(fsr.effort) == pytest.approx(WEIGHT, rel=0.05)
         left = subs[FOOT_WRENCH["left"].name][-1]
         assert left.header.frame_id == "l_sole" and left.wrench.force.z > 10.0

@@ -40,7 +40,19 @@ def goal_run(tmp_path_factory):
     (out, the finished process)."""
     _, goal, landmark = bag_inputs(BAGS / "goal_short.mcap")
     out = tmp_path_factory.mktemp("goal_run")
-    proc = subprocess.run([str(ROOT / ".venv/bin/wpg"), "demo", "--goal", *map(str, goal),
-                           "--landmark", *map(str, landmark), "--out", str(out)],
-                          capture_output=True, text=True, timeout=400)
+    proc = subprocess.run(
+        [
+            str(ROOT / ".venv/bin/wpg"),
+            "demo",
+            "--goal",
+            *map(str, goal),
+            "--landmark",
+            *map(str, landmark),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
     return out, proc

@@ -9,18 +9,23 @@ import numpy as np
 
 from wpg_testing.suite import BAGS, commands_from_plan_start
 
-STALE = ("if the planner, the pattern parameters or the IK changed on purpose, regenerate the "
-         "bags: .venv/bin/python scripts/record_bags.py")
+STALE = (
+    "if the planner, the pattern parameters or the IK changed on purpose, regenerate the "
+    "bags: .venv/bin/python scripts/record_bags.py"
+)
 
 
 def _compare(run_mcap: Path, bag: Path):
     from wpg_msgs_py.convert import soles_from_pose_array
     from wpg_ros.recording.mcap_io import read_messages
 
-    plans = [[soles_from_pose_array(m) for _, _, m in
-              read_messages(path, topics=["/wpg/footsteps"])][-1] for path in (run_mcap, bag)]
+    plans = [
+        [soles_from_pose_array(m) for _, _, m in read_messages(path, topics=["/wpg/footsteps"])][-1]
+        for path in (run_mcap, bag)
+    ]
     assert plans[0].shape == plans[1].shape and np.allclose(*plans, atol=1e-12), (
-        f"{bag.name}: the replay planned other footsteps; {STALE}")
+        f"{bag.name}: the replay planned other footsteps; {STALE}"
+    )
     online = commands_from_plan_start(run_mcap)
     recorded = commands_from_plan_start(bag)
     assert online.shape == recorded.shape

@@ -11,21 +11,21 @@ import pytest
 from wpg_core.model import NaoModel
 from wpg_testing.suite import assert_commands_safe
 
-TWIST = (0.05, 0.0, 0.1)      # m/s forward, rad/s left: 3.5 cm and 0.07 rad per 0.7 s step
+TWIST = (0.05, 0.0, 0.1)  # m/s forward, rad/s left: 3.5 cm and 0.07 rad per 0.7 s step
 
 
 def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     from wpg_msgs_py.convert import soles_from_pose_array
+    from wpg_ros.recording.mcap_io import read_messages
     from wpg_ros.recording.run_reader import read_run
     from wpg_ros.runtime.launch import run_suite
-    from wpg_ros.recording.mcap_io import read_messages
 
     summary = run_suite(tmp_path, cmd_vel=TWIST, cmd_vel_time=4.0, quiet=True)
     plans = [m for _, _, m in read_messages(tmp_path / "run.mcap", topics=["/wpg/footsteps"])]
-    assert len(plans) >= 3                                 # first plan, replans, the stop
+    assert len(plans) >= 3  # first plan, replans, the stop
     assert all(m.header.stamp == plans[0].header.stamp for m in plans)
     rows = [soles_from_pose_array(m) for m in plans]
-    for a, b in zip(rows, rows[1:]):                      # each keeps what was walked
+    for a, b in zip(rows, rows[1:]):  # each keeps what was walked
         n = min(len(a), len(b)) - 2
         assert n >= 3 and np.allclose(a[:n], b[:n], atol=1e-12)
     # every twist step: 3.5 cm along the support sole, 0.07 rad of turn per step pair
@@ -37,7 +37,7 @@ def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     a, b = last[-2], last[-1]
     assert abs(a[2] - b[2]) < 1e-9
     assert math.hypot(a[0] - b[0], a[1] - b[1]) == pytest.approx(0.1, abs=1e-6)
-    assert a[2] > 0.2                                      # it did turn left
+    assert a[2] > 0.2  # it did turn left
     # the pattern-generator targets on the executed (replanned) walk
     assert summary["joint_limit_violations"] == 0
     assert summary["support_margin_min"] > 0.0
@@ -48,4 +48,4 @@ def test_cmd_vel_walks_replans_and_stops_still(tmp_path):
     assert_commands_safe(data["/joint_commands"], NaoModel())
     com = data["/wpg/com/corrected"]
     c = np.array([com[k][:2] for k in sorted(com)])
-    assert np.linalg.norm(np.diff(c, axis=0), axis=1).max() < 0.005   # continuous CoM
+    assert np.linalg.norm(np.diff(c, axis=0), axis=1).max() < 0.005  # continuous CoM

@@ -10,9 +10,17 @@ from wpg_msgs_py.topics import CLOCK_TOPIC, TOPICS
 from wpg_testing import ROOT
 
 WPG = str(ROOT / ".venv/bin/wpg")
-KEYS = {"samples", "sample_time", "compute_time_s", "zmp_error_stage1", "zmp_error_stage2",
-        "support_margin_min", "joint_limit_violations", "gaze_error_max_deg",
-        "foot_placement_error_max"}
+KEYS = {
+    "samples",
+    "sample_time",
+    "compute_time_s",
+    "zmp_error_stage1",
+    "zmp_error_stage2",
+    "support_margin_min",
+    "joint_limit_violations",
+    "gaze_error_max_deg",
+    "foot_placement_error_max",
+}
 
 
 def _wpg(*args, timeout=60):
@@ -25,15 +33,15 @@ def test_demo_refuses_bad_input_before_starting(tmp_path):
     disc.write_text("obstacles:\n  - circle: {center: [0.3, 0.05], radius: 0.1}\n")
     bad = tmp_path / "bad.yaml"
     bad.write_text("obstacles:\n  - circle: {center: [0.3, 0.05], radius: -1}\n")
-    for args, needle in ((["--goal", "nan", "0", "0"], "--goal"),
-                         (["--landmark", "1", "inf", "0"], "--landmark"),
-                         (["--goal", "0", "0.05", "0"], "already stands"),
-                         (["--goal", "0.3", "0.05", "0", "--obstacles", str(disc)],
-                          "inside obstacle 1"),
-                         (["--obstacles", str(bad)], "obstacle 1"),
-                         (["--cmd-vel", "0.05", "nan", "0"], "--cmd-vel"),
-                         (["--cmd-vel", "0.05", "0", "0", "--cmd-vel-time", "0"],
-                          "--cmd-vel-time")):
+    for args, needle in (
+        (["--goal", "nan", "0", "0"], "--goal"),
+        (["--landmark", "1", "inf", "0"], "--landmark"),
+        (["--goal", "0", "0.05", "0"], "already stands"),
+        (["--goal", "0.3", "0.05", "0", "--obstacles", str(disc)], "inside obstacle 1"),
+        (["--obstacles", str(bad)], "obstacle 1"),
+        (["--cmd-vel", "0.05", "nan", "0"], "--cmd-vel"),
+        (["--cmd-vel", "0.05", "0", "0", "--cmd-vel-time", "0"], "--cmd-vel-time"),
+    ):
         proc = _wpg("demo", *args, "--out", str(out))
         assert proc.returncode == 2, proc.stderr
         lines = proc.stderr.strip().splitlines()
@@ -62,12 +70,18 @@ def test_demo_walks_to_the_goal_and_writes_outputs(goal_run):
             assert t.name in info, t.name
             assert "offered_qos_profiles" in info[t.name]["metadata"]
     assert "transient_local" in info["/wpg/footsteps"]["metadata"]["offered_qos_profiles"]
-    for name in ("/joint_commands", "/wpg/base_pose", "/wpg/zmp/real", "/wpg/zmp/preview",
-                 "/wpg/com/corrected", "/joint_states"):
+    for name in (
+        "/joint_commands",
+        "/wpg/base_pose",
+        "/wpg/zmp/real",
+        "/wpg/zmp/preview",
+        "/wpg/com/corrected",
+        "/joint_states",
+    ):
         assert info[name]["count"] > 300, name
     # the robot ends standing still at the goal: the last two soles side by side around it
     plan = [m for _, _, m in read_messages(out / "run.mcap", topics=["/wpg/footsteps"])][-1]
     last = np.array([[p.position.x, p.position.y] for p in plan.poses[-2:]])
-    goal = [float(v) for v in proc.args[proc.args.index("--goal") + 1:][:3]]
+    goal = [float(v) for v in proc.args[proc.args.index("--goal") + 1 :][:3]]
     np.testing.assert_allclose(last.mean(axis=0), goal[:2], atol=1e-9)
     assert not list(out.glob("*.tmp"))

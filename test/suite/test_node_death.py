@@ -19,7 +19,13 @@ def test_node_dying_mid_walk_is_reported_and_hal_holds(tmp_path):
         os.kill(p.pid, signal.SIGKILL)
 
     with pytest.raises(DemoError, match=r"pik_stage2 \(pid \d+\) exited with signal 9"):
-        run_suite(tmp_path, footsteps=[(0.0, 0.1125, 0.0), (0.05, 0.0, 0.0)],
-                  landmark=(1.0, 1.0, 0.5), quiet=True, on_walking=kill, timeout=120)
+        run_suite(
+            tmp_path,
+            footsteps=[(0.0, 0.1125, 0.0), (0.05, 0.0, 0.0)],
+            landmark=(1.0, 1.0, 0.5),
+            quiet=True,
+            on_walking=kill,
+            timeout=120,
+        )
     assert killed
     assert not (tmp_path / "summary.json").exists()

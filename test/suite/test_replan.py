@@ -57,14 +57,13 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     def send_new_goal(procs, sample):
         procs.start("replan_goal", [sys.executable, "-c", PUBLISH_GOAL])
 
-    run_suite(tmp_path, goal=FIRST_GOAL, quiet=True, on_walking=send_new_goal,
-              on_walking_sample=0)
+    run_suite(tmp_path, goal=FIRST_GOAL, quiet=True, on_walking=send_new_goal, on_walking_sample=0)
     run = read_run(tmp_path / "run.mcap")
     data, plan, landmark = run.series, run.plan, run.landmark
 
     # two plans with the same start: the replan kept the walked prefix and changed the rest
-    from wpg_ros.recording.mcap_io import read_messages
     from wpg_msgs_py.pipeline import plan_from_footsteps
+    from wpg_ros.recording.mcap_io import read_messages
 
     msgs = [m for _, _, m in read_messages(tmp_path / "run.mcap", topics=["/wpg/footsteps"])]
     assert len(msgs) >= 2
@@ -76,13 +75,14 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
         if a != b:
             break
         kept += 1
-    assert 1 <= kept < len(first.steps), kept          # some steps walked, then a new path
+    assert 1 <= kept < len(first.steps), kept  # some steps walked, then a new path
 
     # the executed plan ends side by side at the new goal (mid-stance frame)
     last = plan.soles()[-2:]
     mid = 0.5 * (last[0].position + last[1].position)
-    yaw = np.arctan2(np.sin(last[0].theta) + np.sin(last[1].theta),
-                     np.cos(last[0].theta) + np.cos(last[1].theta))
+    yaw = np.arctan2(
+        np.sin(last[0].theta) + np.sin(last[1].theta), np.cos(last[0].theta) + np.cos(last[1].theta)
+    )
     np.testing.assert_allclose(mid, NEW_GOAL[:2], atol=0.01)
     assert abs(yaw - NEW_GOAL[2]) < np.deg2rad(3.0)
 
@@ -102,8 +102,7 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     # most angular_speed (head_tracker) plus the walk's own head motion, and ends on it
     import pinocchio as pin
 
-    from wpg_ros.runtime.parameters import load_params_section
-    from wpg_ros.runtime.parameters import NODES_PARAMS
+    from wpg_ros.runtime.parameters import NODES_PARAMS, load_params_section
 
     np.testing.assert_allclose(landmark, NEW_LANDMARK)
     speed = load_params_section(NODES_PARAMS, "head_tracker")["angular_speed"]
@@ -115,7 +114,7 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
     for k in ks:
         pin.framesForwardKinematics(nao.model, data_fk, np.concatenate([base[k], cmd[k]]))
         M = data_fk.oMf[fid]
-        axes.append(M.rotation[:, 0].copy())   # (a view into data_fk otherwise)
+        axes.append(M.rotation[:, 0].copy())  # (a view into data_fk otherwise)
         heads.append(M.translation.copy())
     axes, heads = np.array(axes), np.array(heads)
 
@@ -125,11 +124,11 @@ def test_new_goal_mid_walk_replans_continuously(tmp_path):
         return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
     old, new = error_to((1.0, 1.0, 0.5)), error_to(NEW_LANDMARK)
-    turn = np.flatnonzero(old > 1.0)[0]                # the first sample off the old landmark
-    assert turn > 100                                  # looked at the old one until the change
+    turn = np.flatnonzero(old > 1.0)[0]  # the first sample off the old landmark
+    assert turn > 100  # looked at the old one until the change
     assert old[:turn].max() <= 1.0
-    assert new[-50:].max() < 1.0                       # and ends on the new one
+    assert new[-50:].max() < 1.0  # and ends on the new one
     step = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", axes[1:], axes[:-1]), -1, 1)))
     # aim turn (angular_speed T) + the walk's own head rotation (< 0.5 deg per sample: 0.44
     # before the change in this walk); a jump to the new landmark would be ~80 deg
-    assert step[turn - 1:].max() <= np.degrees(speed * 0.01) + 0.5, step.max()
+    assert step[turn - 1 :].max() <= np.degrees(speed * 0.01) + 0.5, step.max()

@@ -36,16 +36,18 @@ class Graph:
 
     def __init__(self, ctx):
         self.ctx = ctx
-        self.executor = LeanExecutor(context=ctx)   # the nodes' own executor
+        self.executor = LeanExecutor(context=ctx)  # the nodes' own executor
         self.nodes = []
-        self.probe = rclpy.create_node("fault_probe", context=ctx,
-                                       start_parameter_services=False)
+        self.probe = rclpy.create_node("fault_probe", context=ctx, start_parameter_services=False)
         self.executor.add_node(self.probe)
         self.pubs, self.got = {}, {}
 
     def add(self, name, **params):
-        node = node_factory(name, context=self.ctx, parameter_overrides=[
-            Parameter(k, value=v) for k, v in params.items()])()
+        node = node_factory(
+            name,
+            context=self.ctx,
+            parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
+        )()
         self.nodes.append(node)
         self.executor.add_node(node)
         return node
@@ -58,8 +60,10 @@ class Graph:
     def publish(self, topic, msg):
         if topic.name not in self.pubs:
             self.pubs[topic.name] = self.probe.create_publisher(topic.type, topic.name, topic.qos)
-            self.spin_until(lambda: self.pubs[topic.name].get_subscription_count() > 0,
-                            f"a subscriber on {topic.name}")
+            self.spin_until(
+                lambda: self.pubs[topic.name].get_subscription_count() > 0,
+                f"a subscriber on {topic.name}",
+            )
         self.pubs[topic.name].publish(msg)
 
     def spin_until(self, cond, what, timeout=20.0):
@@ -74,8 +78,12 @@ class Graph:
             self.executor.spin_once(timeout_sec=0.02)
 
     def status(self, node_name, level):
-        return [s for d in self.got.get(DIAGNOSTICS.name, []) for s in d.status
-                if s.name.lstrip("/") == node_name and s.level == level]
+        return [
+            s
+            for d in self.got.get(DIAGNOSTICS.name, [])
+            for s in d.status
+            if s.name.lstrip("/") == node_name and s.level == level
+        ]
 
 
 @contextlib.contextmanager

@@ -37,8 +37,9 @@ TIMEOUT = 20.0
 class Probe:
     """A node of the test process: record topics, publish, spin until something holds."""
 
-    def __init__(self, context: Context, procs: ProcessGroup | None = None,
-                 name: str = "wpg_test_probe"):
+    def __init__(
+        self, context: Context, procs: ProcessGroup | None = None, name: str = "wpg_test_probe"
+    ):
         self.context = context
         self.procs = procs
         self.node = rclpy.create_node(name, context=context, start_parameter_services=False)
@@ -49,19 +50,22 @@ class Probe:
 
     def subscribe(self, topic: Topic, qos=None) -> list:
         box = self.received.setdefault(topic.name, [])
-        self.node.create_subscription(topic.type, topic.name, box.append,
-                                      topic.qos if qos is None else qos)
+        self.node.create_subscription(
+            topic.type, topic.name, box.append, topic.qos if qos is None else qos
+        )
         return box
 
     def publish(self, topic: Topic, msg) -> None:
         pub = self._pubs.get(topic.name)
         if pub is None:
-            pub = self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name,
-                                                                     topic.qos)
+            pub = self._pubs[topic.name] = self.node.create_publisher(
+                topic.type, topic.name, topic.qos
+            )
         pub.publish(msg)
 
-    def spin_until(self, predicate: Callable[[], bool], timeout: float = TIMEOUT,
-                   what: str = "condition") -> None:
+    def spin_until(
+        self, predicate: Callable[[], bool], timeout: float = TIMEOUT, what: str = "condition"
+    ) -> None:
         deadline = time.monotonic() + timeout
         while not predicate():
             if self.procs is not None:
@@ -69,8 +73,9 @@ class Probe:
             if time.monotonic() > deadline:
                 tails = ""
                 if self.procs is not None:
-                    tails = "\n".join(f"--- {p.name}:\n{p.output_tail(15)}"
-                                      for p in self.procs.processes)
+                    tails = "\n".join(
+                        f"--- {p.name}:\n{p.output_tail(15)}" for p in self.procs.processes
+                    )
                 raise AssertionError(f"timed out waiting for {what}\n{tails}")
             self.executor.spin_once(timeout_sec=0.02)
 
@@ -78,8 +83,9 @@ class Probe:
         if topic.name not in self._pubs:
             self._pubs[topic.name] = self.node.create_publisher(topic.type, topic.name, topic.qos)
         pub = self._pubs[topic.name]
-        self.spin_until(lambda: pub.get_subscription_count() >= n,
-                        what=f"{n} subscriber(s) on {topic.name}")
+        self.spin_until(
+            lambda: pub.get_subscription_count() >= n, what=f"{n} subscriber(s) on {topic.name}"
+        )
 
     def close(self) -> None:
         self.executor.remove_node(self.node)
@@ -87,10 +93,14 @@ class Probe:
 
 
 @contextlib.contextmanager
-def ros_graph(log_dir=None, sigint_timeout: float = 3.0) -> Iterator[tuple[dict, ProcessGroup, Probe]]:
+def ros_graph(
+    log_dir=None, sigint_timeout: float = 3.0
+) -> Iterator[tuple[dict, ProcessGroup, Probe]]:
     """An isolated graph: (env, process group, probe); all torn down on exit."""
-    with ros_environment(force=True, log_dir=log_dir) as env, \
-            ProcessGroup(env, sigint_timeout=sigint_timeout, sigterm_timeout=2.0) as procs:
+    with (
+        ros_environment(force=True, log_dir=log_dir) as env,
+        ProcessGroup(env, sigint_timeout=sigint_timeout, sigterm_timeout=2.0) as procs,
+    ):
         ctx = Context()
         rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
         probe = Probe(ctx, procs)
@@ -123,15 +133,20 @@ class HalDriver:
         for _ in range(ticks):
             n = len(self.states)
             self.probe.publish(JOINT_COMMANDS, msg)
-            self.probe.spin_until(lambda: len(self.states) > n, what="/joint_states after a command")
+            self.probe.spin_until(
+                lambda: len(self.states) > n, what="/joint_states after a command"
+            )
         return self.q
 
     def statuses(self):
-        return [d.status[0] for d in self.diags if d.status and d.status[0].name.endswith("nao_hal")]
+        return [
+            d.status[0] for d in self.diags if d.status and d.status[0].name.endswith("nao_hal")
+        ]
 
     def wait_status(self, level: bytes, text: str):
         def found():
             return any(s.level == level and text in s.message for s in self.statuses())
+
         self.probe.spin_until(found, what=f"/diagnostics level {level!r} with {text!r}")
         return next(s for s in self.statuses() if s.level == level and text in s.message)
 
@@ -144,6 +159,7 @@ def start_hal(procs: ProcessGroup, probe: Probe, **params) -> HalDriver:
 
 
 # --------------------------------------------------------------------------- child process
+
 
 def _publish_commands(argv: list[str]) -> int:
     """Child: publish /joint_commands (target posture) at ``--rate`` Hz for ``--duration`` s."""

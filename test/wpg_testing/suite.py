@@ -17,8 +17,9 @@ def bag_inputs(path):
     from wpg_ros.recording.mcap_io import read_messages
 
     footsteps = goal = landmark = None
-    for topic, _, msg in read_messages(path, topics=["/wpg/footstep_goals", "/goal_pose",
-                                                     "/landmark"]):
+    for topic, _, msg in read_messages(
+        path, topics=["/wpg/footstep_goals", "/goal_pose", "/landmark"]
+    ):
         if topic == "/wpg/footstep_goals":
             footsteps = soles_from_pose_array(msg)
         elif topic == "/goal_pose":

@@ -10,5 +10,6 @@ SHORT = np.array([[0.0, 0.1125, 0.0], [0.05, -0.1125, 0.0], [0.05, 0.1125, 0.0]]
 
 
 def short_table(steps) -> FootstepTable:
-    return FootstepTable(steps=np.asarray(steps, float), landmark=LANDMARK, overrides={},
-                         source="test")
+    return FootstepTable(
+        steps=np.asarray(steps, float), landmark=LANDMARK, overrides={}, source="test"
+    )
