@@ -119,7 +119,7 @@ class NaoHal(WpgNode):
         # is a fault: its commands would be executed and each would advance the lock-step clock
         self.commander = p["commander"]
         self._foreign: str | None = None
-        self._publishers = 0
+        self._command_publishers = 0
         self._names_pending = False
         self.sub_commands = self.create_subscription(
             JOINT_COMMANDS.type,
@@ -153,7 +153,7 @@ class NaoHal(WpgNode):
 
     # ------------------------------------------------------------------ callbacks
     def _on_matched(self, info) -> None:
-        self._publishers = info.current_count
+        self._command_publishers = info.current_count
         self._check_commander()
 
     def _check_commander(self) -> None:
@@ -163,10 +163,10 @@ class NaoHal(WpgNode):
         names = [i.node_name for i in self.get_publishers_info_by_topic(JOINT_COMMANDS.name)]
         self._names_pending = UNKNOWN_NODE in names
         foreign = [n for n in names if self.commander and n not in (self.commander, UNKNOWN_NODE)]
-        if self._foreign is None and (self._publishers > 1 or foreign):
+        if self._foreign is None and (self._command_publishers > 1 or foreign):
             self._names_pending = False
             self._foreign = (
-                f"{self._publishers} publishers on /joint_commands "
+                f"{self._command_publishers} publishers on /joint_commands "
                 f"({', '.join(sorted(names))}; commander: {self.commander or 'any one'})"
             )
             self._error = f"{self._foreign}; holding the last safe posture"
