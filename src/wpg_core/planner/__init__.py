@@ -15,13 +15,15 @@ Search state: the last placed foot (side, x, y, θ) and the foot that stands bes
 set on ``resolution`` cells, one int key each. An action is one step of the other foot, a landing
 pose (s_x, s_y, s_θ) in the support sole frame from the lattice of params/planner.yaml. Every
 action is checked once against :func:`~wpg_core.footsteps.validate_plan`'s pair bounds (reach,
-crossing, sole overlap, 30°), so the search only checks obstacles: the landing sole (distance ≥
-margin) and the swing sweep (the segment between the old and new sole centres, inflated by half
-the sole width + margin). A floor grid's clearance bounds decide the clear cases: a sole is
-covered by ``sole_disks`` disks, the sweep's clearance is ≥ (c0 + c1 − L)/2 from its ends'
-(clearance is 1-Lipschitz), and an upper bound below half the width + margin at the new centre
-fails it; the rest get the exact test (a circle in closed form, a polygon by separating axes
-and vertex–edge distances).
+crossing, sole overlap, 30°), so the search only checks obstacles: the swing sweep, the whole
+sole moving from its old pose to the landing pose as ``wpg_core.swing`` moves it (x, y and yaw
+on one blend), landing sole included, ≥ margin from every obstacle. Its bound: the convex hull
+of the sole at both poses, ≥ margin + ρφ²/8 away (φ the turn, ρ the sole's farthest corner from
+its origin: :class:`~.feet.SoleGeometry` derives it). A floor grid's clearance bounds decide the
+clear cases: a sole is covered by ``sole_disks`` disks, each disk's sweep has clearance ≥
+(c0 + c1 − L)/2 − |d|φ²/8 from its ends' (clearance is 1-Lipschitz), and upper bounds at the
+landing sole and half way fail the blocked ones; the rest get the exact test of the bound
+(support functions over the hull's candidate edges, :mod:`.distance`).
 
 Expansion: one product of the support foot's rotation with a per-side table of the actions'
 points (landing soles, their centres and disks, the mid-stance points) places every successor,
@@ -40,7 +42,8 @@ search of every turn-in-place state (1–44 s). Why this one:
   (the mean cost of the pair pays: a splayed step's gain shows in the next one), and the most yaw
   per unit of cost, ω. Relaxation: φ moves at ω towards 0 and back to the goal's, progress r(φ);
   its least cost has a closed form (two tabulated integrals of r). (2) With obstacles, a sole
-  centre never comes closer than half the sole width + margin to one (sweep check), so each foot
+  centre never comes closer than half the sole width + margin to one (the swept sole is ≥ margin
+  away and holds the disk of half its width about its centre), so each foot
   centre's path is at least its 16-connected grid distance to its goal centre around the inflated
   obstacles (scipy Dijkstra, the grid's error taken off); an infinite one proves the goal walled in
   (the one-line error, at once). L is admissible up to ``heuristic_slack`` (the start stance and

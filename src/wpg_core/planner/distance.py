@@ -125,3 +125,113 @@ def clear_of_polygon(shapes: np.ndarray, axes: PolygonAxes, need: float) -> np.n
     t = np.clip((vx * fx + vy * fy) / np.maximum(fx * fx + fy * fy, 1e-300), 0.0, 1.0)
     d2 = np.minimum(d2, ((vx - t * fx) ** 2 + (vy - t * fy) ** 2).min(axis=(1, 2)))
     return sep & (d2 >= need * need)
+
+
+# -- the swing sweep: the convex hull of the sole at its two poses --------------------------------
+#
+# The functions below bound the distance from conv(points) — the convex hull of each row of
+# ``points`` (K, m, 2), given as a point set, not as a polygon — by support functions: for any
+# unit direction n and any point p of the hull and w of the obstacle, |w − p| ≥ n·w − n·p, so
+#
+#     dist(conv(P), O) ≥ gap(n) = min_{w ∈ O} n·w − max_{p ∈ P} n·p         (weak duality)
+#
+# whatever n is: the max of gap over any set of directions is a lower bound (sound by
+# construction; a direction of length < 1 scales a positive gap down, which stays a bound),
+# and one gap ≥ the clearance needed settles a row (the cheap directions are tried first).
+# It is the exact distance when the set holds the direction of a nearest pair of points, which
+# is either vertex–vertex (the directions between the vertices of both, included) or crosses an
+# edge interior of one of them at right angles (that edge's normal: the obstacle's edges; the
+# hull's edges join two of its points, so the normals of ``pairs`` hold them when ``pairs``
+# holds every pair of points that can be a hull edge). Overlapping shapes: every gap ≤ 0.
+
+
+def _pair_normals(px, py, pairs):
+    """Unit normals (nx, ny) (K, E) of the segments ``pairs`` (E, 2) between points (K, m)."""
+    i, j = pairs[:, 0], pairs[:, 1]
+    ex, ey = px[:, j] - px[:, i], py[:, j] - py[:, i]
+    inv = 1.0 / np.sqrt(np.maximum(ex * ex + ey * ey, 1e-30))  # a zero pair: n = 0, gap 0
+    return ey * inv, -ex * inv
+
+
+def _staged(K, stages, need):
+    """Run ``stages`` (functions of the indices still open, returning their gaps) on rows
+    0..K−1 until each row has a gap ≥ need (clear) or the stages run out (not clear): any gap
+    is a lower bound, so stopping at the first that suffices gives the max's verdict."""
+    ok = np.zeros(K, dtype=bool)
+    todo = np.arange(K)
+    for stage in stages:
+        hit = stage(todo) >= need[todo]
+        ok[todo[hit]] = True
+        todo = todo[~hit]
+        if len(todo) == 0:
+            break
+    return ok
+
+
+def hull_clear_of_point(points: np.ndarray, pairs: np.ndarray, c, need, first=0) -> np.ndarray:
+    """Whether conv(points) (K, m, 2) is ≥ ``need`` (K,) > 0 from the point ``c`` (2,): a gap
+    that large over the normals of ``pairs`` (either sign) or the directions from each point to
+    c. Exact (the gaps' max is the distance) when ``pairs`` holds the hull's edges. The first
+    ``first`` pairs (the likeliest hull edges) are tried first, the rest only if needed."""
+    px, py = points[..., 0], points[..., 1]
+    cx, cy = float(c[0]), float(c[1])
+
+    def normals(sel):
+        def stage(todo):
+            x, y = px[todo], py[todo]
+            nx, ny = _pair_normals(x, y, sel)
+            pro = nx[:, :, None] * x[:, None, :] + ny[:, :, None] * y[:, None, :]  # (k, E, m)
+            pc = nx * cx + ny * cy
+            return np.maximum(pc - pro.max(axis=2), pro.min(axis=2) - pc).max(axis=1)
+
+        return stage
+
+    def towards(todo):  # from each point to c
+        x, y = px[todo], py[todo]
+        ux, uy = cx - x, cy - y
+        pro = ux[:, :, None] * x[:, None, :] + uy[:, :, None] * y[:, None, :]  # (k, m, m)
+        g = (ux * cx + uy * cy - pro.max(axis=2)) / np.maximum(np.hypot(ux, uy), 1e-300)
+        return g.max(axis=1)
+
+    stages = [normals(pairs[:first]), towards, normals(pairs[first:])]
+    return _staged(len(points), stages if first else stages[1:], np.asarray(need))
+
+
+def hull_clear_of_polygon(
+    points: np.ndarray, pairs: np.ndarray, axes: PolygonAxes, need, first=0
+) -> np.ndarray:
+    """Whether conv(points) (K, m, 2) is ≥ ``need`` (K,) > 0 from a convex polygon (``axes``:
+    its :func:`polygon_axes`): a gap that large over the polygon's outward edge normals, the
+    normals of ``pairs`` (either sign) or the directions between their vertices. Exact (the
+    gaps' max is the distance of disjoint shapes) when ``pairs`` holds the hull's edges. The
+    first ``first`` pairs are tried first, the rest only if needed."""
+    qx, qy, ex, ey, e2, q_lo, q_hi = axes
+    px, py = points[..., 0], points[..., 1]
+    inv = 1.0 / np.sqrt(e2)
+
+    def outward(todo):  # the polygon's edge normals (ey, −ex) / |e|
+        pro = px[todo][:, :, None] * ey - py[todo][:, :, None] * ex  # (k, m, n)
+        return ((pro.min(axis=1) - q_hi) * inv).max(axis=1)
+
+    def normals(sel):
+        def stage(todo):
+            x, y = px[todo], py[todo]
+            nx, ny = _pair_normals(x, y, sel)
+            pro_p = nx[:, :, None] * x[:, None, :] + ny[:, :, None] * y[:, None, :]  # (k, E, m)
+            pro_q = nx[:, :, None] * qx + ny[:, :, None] * qy  # (k, E, n)
+            return np.maximum(
+                pro_q.min(axis=2) - pro_p.max(axis=2), pro_p.min(axis=2) - pro_q.max(axis=2)
+            ).max(axis=1)
+
+        return stage
+
+    def vertices(todo):  # u = q_k − p_i: (min_w u·w − max_p u·p) / |u|
+        x, y = px[todo], py[todo]
+        ux, uy = qx - x[:, :, None], qy - y[:, :, None]  # (k, m, n)
+        uw = ux[..., None] * qx + uy[..., None] * qy  # (k, m, n, n)
+        up = ux[..., None] * x[:, None, None, :] + uy[..., None] * y[:, None, None, :]
+        g = (uw.min(axis=3) - up.max(axis=3)) / np.maximum(np.hypot(ux, uy), 1e-300)
+        return g.max(axis=(1, 2))
+
+    stages = [outward, normals(pairs[:first]), normals(pairs[first:]), vertices]
+    return _staged(len(points), stages if first else stages[:1] + stages[2:], np.asarray(need))

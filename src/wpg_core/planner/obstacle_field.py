@@ -7,21 +7,23 @@ import numpy as np
 
 from ..footsteps import SIDES, Footstep
 from .config import PlannerConfig
-from .distance import clear_of_polygon, polygon_axes
+from .distance import clear_of_polygon, hull_clear_of_point, hull_clear_of_polygon, polygon_axes
 from .errors import PlannerError
-from .feet import SoleGeometry, pose_of
+from .feet import SWEEP_PAIRS, SoleGeometry, pose_of
 from .floor_grid import ARRIVAL_DISTANCE, CLEAR_HIGH, CLEAR_LOW, FloorGrid
 
 
 class ObstacleField:
     """Obstacles (none: every test passes, no grid) seen by a sole of ``sole`` geometry: a step
-    is clear when its landing sole is ≥ ``margin`` from every obstacle and its swing sweep (the
-    segment between the old and new sole centres) ≥ half the sole width + margin.
+    is clear when its swing sweep — the sole rectangle moving from its old pose to the landing
+    pose as ``wpg_core.swing`` moves it, landing sole included — is ≥ ``margin`` from every
+    obstacle. The sweep is bounded by the hull of the sole at both poses, inflated by the extra
+    sweep of the turn, ρφ²/8 (:class:`~.feet.SoleGeometry`, where it is derived).
 
     The floor grid (:class:`FloorGrid`, around the ``stance``, the goal soles ``goal_feet`` and
     the obstacles) passes the clearly clear steps and fails the clearly blocked ones; the rest
-    get the exact test (a circle in closed form, a polygon by separating axes and vertex–edge
-    distances)."""
+    get the exact test of the bound (the hull's distance to a circle or a polygon by support
+    functions, :func:`~.distance.hull_clear_of_point`, :func:`~.distance.hull_clear_of_polygon`)."""
 
     def __init__(
         self,
@@ -54,56 +56,76 @@ class ObstacleField:
         self.axes = {
             n: polygon_axes(o) for n, o in enumerate(self.obstacles) if o.kind == "polygon"
         }
-        # the goal soles' grid clearances (every closing step lands there): at the centre, its
-        # upper bound, and the least over the sole's disks
+        # the goal soles' grid values (every closing step lands there): the clearance's upper
+        # bound at the centre, the sole's disk centres (n, 1, 2) and their lower bounds (n, 1)
         self.goal_clearance = {}
         for side, g in goal_feet.items():
-            pose = pose_of(g)[None]
-            look = self.grid.lookup(
-                np.vstack(
-                    [self.goal_centre[side][None], sole.disk_centres(side, pose).reshape(-1, 2)]
-                )
-            )
-            self.goal_clearance[side] = (
-                look[:1, CLEAR_LOW],
-                look[:1, CLEAR_HIGH],
-                look[1:, CLEAR_LOW].min()[None],
-            )
+            disks = sole.disk_centres(side, pose_of(g)[None])
+            look = self.grid.lookup(np.vstack([self.goal_centre[side][None], disks[:, 0]]))
+            self.goal_clearance[side] = (look[:1, CLEAR_HIGH], disks, look[1:, CLEAR_LOW, None])
 
     def steps_clear(
-        self, side, poses, centres, old_centre, clear, clear_high, clear_disks, clear_old
+        self,
+        side,
+        old_pose,
+        poses,
+        clear_high,
+        disks,
+        clear_disks,
+        old_disks,
+        clear_old,
+        disks_high=None,
     ) -> np.ndarray:
-        """Whether the steps of the ``side`` foot from its sole centre ``old_centre`` (2,) to the
-        landing poses (K, 3) are clear (see the class). The grid's values, known to the caller:
-        ``centres`` (K, 2) the landing sole centres, ``clear`` and ``clear_high`` (K,) the lower
-        and upper bounds of the clearance there, ``clear_disks`` (K,) the least lower bound over
-        each sole's disks, ``clear_old`` the lower bound at the old centre.
+        """Whether the steps of the ``side`` foot from its pose ``old_pose`` (3,) to the landing
+        poses (K, 3) are clear (see the class). The grid's values, known to the caller:
+        ``clear_high`` (K,) the upper bound of the clearance at the landing sole centres,
+        ``disks`` (n, K, 2) the landing soles' disk centres and ``clear_disks`` (n, K) the lower
+        bounds there, ``old_disks`` (n, 2) and ``clear_old`` (n,) the same at the old pose,
+        ``disks_high`` (n, K) the upper bounds at the landing disk centres if known.
 
-        The grid test: clearance c is 1-Lipschitz, so along a sweep of length L between centres
-        of clearance c0, c1 it is ≥ max(c0 − t, c1 − (L − t)) ≥ (c0 + c1 − L) / 2; a sole lies
-        within ``disk_radius`` of one of its disk centres. A sweep ends at the new centre: an
-        upper bound there below half the width + margin fails it."""
+        The grid test: clearance c is 1-Lipschitz, so along the segment of length L between a
+        disk's centres at both poses, of clearance c0, c1, it is ≥ max(c0 − t, c1 − (L − t)) ≥
+        (c0 + c1 − L) / 2; the disk's centre stays within |d|φ²/8 of that segment
+        (:class:`~.feet.SoleGeometry`) and the disks cover the sole all along: every disk's
+        (c0 + c1 − L)/2 − |d|φ²/8 ≥ disk_radius + margin passes the step. Upper bounds fail
+        it: the landing sole holds the disk of half its width about its centre and one of
+        ``disk_inside`` about each disk centre (below that + margin there fails it); the sole
+        centre half way (s = ½) is within |c|φ²/8 of the midpoint of the segment between the
+        centres (the mean of the disk centres) and must be ≥ half the width + margin away, so
+        an upper bound there below half the width + margin − |c|φ²/8 fails it."""
         ok = np.ones(len(poses), dtype=bool)
         if self.grid is None:
             return ok
         m, sole = self.margin, self.sole
-        half_len = 0.5 * np.hypot(centres[:, 0] - old_centre[0], centres[:, 1] - old_centre[1])
-        sure = (clear_disks >= m + sole.disk_radius) & (
-            0.5 * (clear + clear_old) - half_len >= sole.half_width + m
-        )
+        turn = sole.sweep_turn_sq(old_pose[2], poses[:, 2])  # φ²/8
+        L = np.hypot(disks[..., 0] - old_disks[:, None, 0], disks[..., 1] - old_disks[:, None, 1])
+        worst = 0.5 * (clear_disks + clear_old[:, None] - L) - sole.disk_reach[:, None] * turn
+        sure = worst.min(axis=0) >= sole.disk_radius + m
         blocked = clear_high < sole.half_width + m
+        if not np.all(sure | blocked):
+            halfway = 0.5 * (disks.mean(axis=0) + old_disks.mean(axis=0))
+            blocked |= (
+                self.grid.lookup(halfway)[:, CLEAR_HIGH]
+                < sole.half_width + m - sole.centre_reach * turn
+            )
+            if disks_high is not None:
+                blocked |= disks_high.min(axis=0) < sole.disk_inside + m
         ok[blocked] = False
         undecided = np.flatnonzero(~(sure | blocked))
         if len(undecided) == 0:
             return ok
-        reach = float(np.max(half_len[undecided])) * 2.0 + sole.radius + m
+        # the hull's points are within |o1 − o0| + ρ of the old sole origin o0 (its corners are
+        # within ρ of their pose's origin), its inflation ρφ²/8 on top
+        rho = sole.corner_reach
+        move = np.hypot(poses[undecided, 0] - old_pose[0], poses[undecided, 1] - old_pose[1])
+        reach = float(np.max(move + rho * turn[undecided])) + rho + m
         near = np.flatnonzero(
-            np.hypot(self.centres[:, 0] - old_centre[0], self.centres[:, 1] - old_centre[1])
+            np.hypot(self.centres[:, 0] - old_pose[0], self.centres[:, 1] - old_pose[1])
             < self.bounds + reach
         )
         if len(near):
             ok[undecided] = self.exact_clear(
-                side, poses[undecided], old_centre, near.tolist(), centres[undecided]
+                side, poses[undecided], near.tolist(), old_pose, turn[undecided]
             )
         return ok
 
@@ -112,35 +134,60 @@ class ObstacleField:
         goal sole."""
         if self.grid is None:
             return True
-        old_centre = self.sole.centres(side, np.asarray(old_pose, float)[None])
-        clear, clear_high, clear_disks = self.goal_clearance[side]
+        old_pose = np.asarray(old_pose, float)
+        old_disks = self.sole.disk_centres(side, old_pose[None])[:, 0]
+        clear_high, disks, clear_disks = self.goal_clearance[side]
         return bool(
             self.steps_clear(
                 side,
+                old_pose,
                 pose_of(self.goal_feet[side])[None],
-                self.goal_centre[side][None],
-                old_centre[0],
-                clear,
                 clear_high,
+                disks,
                 clear_disks,
-                self.grid.lookup(old_centre)[0, CLEAR_LOW],
+                old_disks,
+                self.grid.lookup(old_disks)[:, CLEAR_LOW],
             )[0]
         )
 
-    def exact_clear(self, side, poses, old_centre, which, centres=None) -> np.ndarray:
-        """The exact test of :meth:`steps_clear` against obstacles ``which`` (indices);
-        ``centres``: the poses' sole centres if already known. A circle: its centre's distance
-        to the sole rectangle (in the sole frame) and to the sweep segment, less the radius; a
-        polygon: :func:`~.distance.clear_of_polygon`."""
+    def exact_clear(self, side, poses, which, old_pose=None, turn=None) -> np.ndarray:
+        """The exact test of :meth:`steps_clear` against obstacles ``which`` (indices): with
+        ``old_pose`` (3,), of the sweeps from there to ``poses`` (K, 3) (``turn``: their φ²/8 if
+        known), whose bound is the hull of both soles ≥ margin + ρφ²/8 away; without, of the
+        soles at ``poses`` alone (≥ margin: a circle's centre in the sole frame, a polygon by
+        :func:`~.distance.clear_of_polygon`)."""
         m, sole = self.margin, self.sole
-        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        if centres is None:
-            centres = sole.centres(side, poses)
-        ab = centres - old_centre  # the sweeps
-        ab2 = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-300)
-        (x0, y0), (x1, y1) = sole.corners[side].min(axis=0), sole.corners[side].max(axis=0)
         ok = np.ones(len(poses), dtype=bool)
-        soles = sweeps = None
+        if old_pose is not None:
+            if turn is None:
+                turn = sole.sweep_turn_sq(old_pose[2], poses[:, 2])
+            points = sole.sweep_points(side, old_pose, poses)
+            need = m + sole.corner_reach * turn
+            # first the stadium about the sole centres' segment that holds the hull (its corners
+            # are within the circumradius of their centre) against the obstacle's bound circle
+            a = sole.centres(side, np.asarray(old_pose, float)[None])[0]
+            ab = sole.centres(side, poses) - a
+            ab2 = np.maximum(np.einsum("ki,ki->k", ab, ab), 1e-300)
+            for n in which:
+                o = self.obstacles[n]
+                w = o.center - a
+                t = np.clip((ab @ w) / ab2, 0.0, 1.0)
+                far = np.hypot(w[0] - t * ab[:, 0], w[1] - t * ab[:, 1]) - o.bound - sole.radius
+                test = np.flatnonzero(ok & (far < need))
+                if len(test) == 0:
+                    continue
+                if o.kind == "circle":
+                    ok[test] = hull_clear_of_point(
+                        points[test], SWEEP_PAIRS, o.vertices[0], need[test] + o.radius, 8
+                    )
+                else:
+                    ok[test] = hull_clear_of_polygon(
+                        points[test], SWEEP_PAIRS, self.axes[n], need[test], 8
+                    )
+            return ok
+        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        (x0, y0), (x1, y1) = sole.corners[side].min(axis=0), sole.corners[side].max(axis=0)
+        soles = None
         for n in which:
             o = self.obstacles[n]
             if o.kind == "circle":
@@ -150,19 +197,11 @@ class ObstacleField:
                 ex = np.maximum(np.maximum(x0 - u, u - x1), 0.0)
                 ey = np.maximum(np.maximum(y0 - v, v - y1), 0.0)
                 ok &= np.hypot(ex, ey) - o.radius >= m
-                w = q - old_centre
-                t = np.clip((ab @ w) / ab2, 0.0, 1.0)
-                ok &= (
-                    np.hypot(w[0] - t * ab[:, 0], w[1] - t * ab[:, 1]) - o.radius
-                    >= sole.half_width + m
-                )
                 continue
-            if soles is None or sweeps is None:  # the first polygon: build them once
+            if soles is None:  # the first polygon: build them once
                 R = np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)  # (k, 2, 2)
                 soles = np.einsum("kij,mj->kmi", R, sole.corners[side]) + poses[:, None, :2]
-                sweeps = np.stack([np.broadcast_to(old_centre, (len(poses), 2)), centres], axis=1)
             ok &= clear_of_polygon(soles, self.axes[n], m)
-            ok &= clear_of_polygon(sweeps, self.axes[n], sole.half_width + m)
         return ok
 
     def check_goal_and_start(self, goal_xy, stance: dict[str, Footstep]) -> None:
@@ -182,7 +221,7 @@ class ObstacleField:
                 centre = self.sole.centres(side, pose)[0]
                 near = np.hypot(*(self.centres - centre).T) < self.bounds + reach
                 for n in np.flatnonzero(near).tolist():
-                    if self.exact_clear(side, pose, centre, [n])[0]:
+                    if self.exact_clear(side, pose, [n])[0]:
                         continue
                     if where == "goal":
                         raise PlannerError(

@@ -74,8 +74,9 @@ class FootstepSearch:
     def _action_tables(self):
         """Per swing side, the points an expansion needs in the support sole's frame, stacked so
         that one product with the support's rotation places them all: the swing soles' centres
-        (K), the mid-stance points (K), the support sole's centre, a spare row (the old swing
-        centre goes there), the swing soles' disk centres (n·K) and the landing sole origins (K)."""
+        (K), the mid-stance points (K), the support sole's centre, n spare rows (the old swing
+        sole's n disk centres go there), the swing soles' disk centres (n·K) and the landing sole
+        origins (K)."""
         self.action_points = {}
         for mover in SIDES:
             actions = self.lattice.side_actions[mover]
@@ -86,7 +87,7 @@ class FootstepSearch:
                     centres,
                     0.5 * actions[:, :2],
                     self.sole.centre[other(mover)][None],
-                    np.zeros((1, 2)),
+                    np.zeros((len(self.sole.disks[mover]), 2)),
                     disks,
                     actions[:, :2],
                 ]
@@ -109,8 +110,9 @@ class FootstepSearch:
         K = len(lat.actions)
         cf, sf = math.cos(foot[2]), math.sin(foot[2])
         Q = self.action_points[mover] @ np.array([[cf, sf], [-sf, cf]]) + foot[:2]
-        centres, mid = Q[:K], Q[K : 2 * K]
-        support_row, old_row, disks_row = 2 * K, 2 * K + 1, 2 * K + 2
+        mid = Q[K : 2 * K]
+        n = len(self.sole.disks[mover])
+        support_row, old_row, disks_row = 2 * K, 2 * K + 1, 2 * K + 1 + n
         poses = np.empty((K, 3))
         poses[:, :2] = Q[-K:]
         np.add(foot[2], lat.side_actions[mover][:, 2], out=poses[:, 2])
@@ -121,25 +123,22 @@ class FootstepSearch:
             ok = np.ones(K, dtype=bool)
             h_new = self.heuristic(mid, yaw, step_costs)
         else:
-            # the swing foot's old sole centre into the spare row: one lookup for everything
+            # the swing foot's old disk centres into the spare rows: one lookup for everything
             co, so = math.cos(other_foot[2]), math.sin(other_foot[2])
-            c = self.sole.centre[mover]
-            Q[old_row] = (
-                other_foot[0] + co * c[0] - so * c[1],
-                other_foot[1] + so * c[0] + co * c[1],
-            )
-            n = len(self.sole.disks[mover])
-            look = self.field.grid.lookup(Q[: (2 + n) * K + 2])
-            clear_disks = look[disks_row:, CLEAR_LOW].reshape(n, K).min(axis=0)
+            d = self.sole.disks[mover]
+            Q[old_row:disks_row, 0] = other_foot[0] + co * d[:, 0] - so * d[:, 1]
+            Q[old_row:disks_row, 1] = other_foot[1] + so * d[:, 0] + co * d[:, 1]
+            look = self.field.grid.lookup(Q[: (2 + n) * K + 1 + n])
             ok = self.field.steps_clear(
                 mover,
+                other_foot,
                 poses,
-                centres,
-                Q[old_row],
-                look[:K, CLEAR_LOW],
                 look[:K, CLEAR_HIGH],
-                clear_disks,
-                look[old_row, CLEAR_LOW],
+                Q[disks_row : disks_row + n * K].reshape(n, K, 2),
+                look[disks_row:, CLEAR_LOW].reshape(n, K),
+                Q[old_row:disks_row],
+                look[old_row:disks_row, CLEAR_LOW],
+                look[disks_row:, CLEAR_HIGH].reshape(n, K),
             )
             k = 0 if mover == "left" else 1  # the grid distance column of the mover's goal
             h_new = self.heuristic(
