@@ -4,8 +4,8 @@
     .venv/bin/python scripts/record_bags.py [--only footsteps_short|goal_short]
 
 Each bag is the recorder's run.mcap of one lock-step run, rewritten with zstd chunks (same
-channels, schemas, QoS metadata and messages) to stay small. test/test_bags.py replays the
-inputs of each bag (/wpg/footstep_goals or /goal_pose, /landmark) through the nodes and compares
+channels, schemas, QoS metadata and messages) to stay small. test/suite/test_bags.py replays
+the inputs of each bag (/wpg/footstep_goals or /goal_pose, /landmark) through the nodes and compares
 the /joint_commands with the recorded ones.
 """
 

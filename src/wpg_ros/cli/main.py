@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from wpg_ros.cli import bag, demo, generate, model, node, plan, simulate
-from wpg_ros.cli.errors import CliError
+from wpg_ros.runtime.boot import quiet_signals
+
+# a stop while the commands import (pinocchio, rclpy: 0.5-2.5 s) exits at once, quietly
+with quiet_signals():
+    from wpg_ros.cli import bag, demo, generate, model, node, plan, simulate
+    from wpg_ros.cli.errors import CliError
 
 #: one module per command, each with ``add_parser(subparsers)``
 COMMANDS = (model, generate, simulate, demo, node, plan, bag)

@@ -212,7 +212,8 @@ class ProcessGroup:
     ) -> ManagedProcess:
         """``python -m <module> <args> --ros-args [-r __node:=name] [--params-file F]
         [-p k:=v]``."""
-        argv = [sys.executable, "-m", module, *args, "--ros-args"]
+        # (through runtime.boot: a stop while the node imports exits quietly)
+        argv = [sys.executable, "-m", "wpg_ros.runtime.boot", module, *args, "--ros-args"]
         if name is not None:
             argv += ["-r", f"__node:={name}"]
         for src, dst in (remaps or {}).items():
