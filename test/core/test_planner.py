@@ -465,7 +465,10 @@ def test_grid_shortcuts_of_the_obstacle_test_agree_with_exact_geometry(params, n
                 ]
                 if min(abs(g) for g in gaps) < 1e-7:
                     continue  # on the boundary: rounding decides
-                assert bool(k) == (min(gaps) > 0.0), (pose, gaps, k)
+                # kept -> clear by the old centre-segment rule too (the swept-sole bound,
+                # test_swept_clearance.py, contains it; it may refuse what that rule passed)
+                if k:
+                    assert min(gaps) > 0.0, (pose, gaps, k)
                 checked += 1
                 kept += bool(k)
     assert 0 < kept < checked  # both outcomes were exercised

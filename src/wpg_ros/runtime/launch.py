@@ -174,6 +174,10 @@ def start_suite(
 # --------------------------------------------------------------------------- one walk
 
 
+#: nao_hal's message for a command it clamped into the joint limits (hal/nao_hal.py)
+CLAMPED = "command clamped to joint limits"
+
+
 class Monitor:
     """The launcher's own node: publishes the inputs, follows the walk, collects errors."""
 
@@ -235,7 +239,10 @@ class Monitor:
             if st.name.lstrip("/") == "footstep_planner":
                 self.planner_status = st.message
             text = f"{st.name.lstrip('/')}: {st.message}"
-            if st.level == DiagnosticStatus.ERROR and text not in self.errors:
+            # the suite's PIK never commands outside the limits: a clamped command is foreign
+            # or broken, and a walk made of it is not the plan
+            clamped = st.message.startswith(CLAMPED) and st.name.lstrip("/") == "nao_hal"
+            if (st.level == DiagnosticStatus.ERROR or clamped) and text not in self.errors:
                 self.errors.append(text)
             elif st.level == DiagnosticStatus.WARN and text not in self.warnings:
                 self.warnings.append(text)
@@ -370,6 +377,7 @@ def run_suite(
         "mode": "realtime" if realtime else "lockstep",
         # lock-step: the pipeline's start-up burst (N_L + 2 samples) must not trip the watchdog
         "watchdog_periods": 3 if realtime else 100,
+        "commander": "pik_stage2",  # one commander: any other publisher is a fault
         **(hal_params or {}),
     }
     t_wall = time.monotonic()
@@ -453,11 +461,9 @@ def run_suite(
                         )
                         if time.monotonic() - last_print > 2.0:
                             last_print = time.monotonic()
-                            k = mon.last_command - window[0]
-                            say(
-                                f"  sample {k}/{window[1] - window[0]} of the walk "
-                                f"({max(0.0, 100.0 * k / (window[1] - window[0])):.0f}%)"
-                            )
+                            n = window[1] - window[0]  # (the settling after it: 100 %)
+                            k = min(max(mon.last_command - window[0], 0), n)
+                            say(f"  sample {k}/{n} of the walk ({100.0 * k / n:.0f}%)")
                         if done:
                             break
                     if not expect_walk and mon.errors:
