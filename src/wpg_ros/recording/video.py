@@ -22,10 +22,13 @@ Frames are rendered at ``fps`` over the walk's duration (the sample nearest each
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
+import pickle
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -185,6 +188,10 @@ def _open_stream(container, rate, w: int, h: int):
 
 
 # --------------------------------------------------------------------------- rendering
+
+
+#: longest a child may take to render a walk (a 60 s walk at 30 fps on software GL: ~4 min)
+CHILD_TIMEOUT_S = 900
 
 
 @functools.cache
@@ -444,6 +451,46 @@ def walk_frames(
     return stick_frames(view, fps, width, height, nao), "matplotlib"
 
 
+class _SupportTable:
+    """A view's support polygons at the samples a video shows (a picklable ``support``)."""
+
+    def __init__(self, polygons: dict[int, np.ndarray | None]):
+        self.polygons = polygons
+
+    def __call__(self, k: int) -> np.ndarray | None:
+        return self.polygons.get(int(k))
+
+
+def _mujoco_in_child(
+    view: WalkView, path: Path, fps: float, width: int, height: int, progress=None
+) -> bool:
+    """Render ``view`` with MuJoCo and write ``path`` in a child process, so that a GL driver
+    that aborts (seen with EGL in a process that had rendered before) cannot take this process
+    and its outputs down; its progress comes back as lines ``done total`` on its stdout. True
+    if the video was written."""
+    if view.support is not None and not isinstance(view.support, _SupportTable):
+        samples = {int(k) for k in view.frame_samples(fps)}
+        table = _SupportTable({k: view.support(k) for k in samples})
+        view = dataclasses.replace(view, support=table)
+    with tempfile.TemporaryDirectory(prefix="wpg-video-") as tmp:
+        job = Path(tmp) / "job.pkl"
+        with open(job, "wb") as f:
+            pickle.dump((view, float(fps), int(width), int(height)), f)
+        argv = [sys.executable, "-m", "wpg_ros.recording.video", str(job), str(path)]
+        with subprocess.Popen(argv, stdout=subprocess.PIPE, text=True) as child:
+            assert child.stdout is not None
+            for line in child.stdout:
+                done, _, total = line.partition(" ")
+                if progress is not None and done.isdigit() and total.strip().isdigit():
+                    progress("video (mujoco)", int(done), int(total))
+            try:
+                child.wait(timeout=CHILD_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                return False
+    return child.returncode == 0 and Path(path).is_file()
+
+
 def write_walk_video(
     view: WalkView,
     path: str | os.PathLike,
@@ -454,9 +501,35 @@ def write_walk_video(
     progress=None,
     nao: NaoModel | None = None,
 ) -> str:
-    """Render ``view`` (:func:`walk_frames`) and write it (:func:`write_video`) to ``path``;
-    returns the renderer used ('mujoco' or 'matplotlib')."""
-    frames, used = walk_frames(view, fps, width, height, renderer, nao)
+    """Render ``view`` and write it (:func:`write_video`) to ``path``: MuJoCo in a child process
+    (:func:`_mujoco_in_child`), else the matplotlib stick figure (``renderer`` 'auto'); returns
+    the renderer used ('mujoco' or 'matplotlib')."""
+    if renderer not in ("auto", "mujoco", "matplotlib"):
+        raise ValueError(f"renderer must be auto, mujoco or matplotlib, got {renderer!r}")
+    if renderer != "matplotlib" and gl_backend() is not None:
+        if _mujoco_in_child(view, Path(path), fps, width, height, progress):
+            return "mujoco"
+    if renderer == "mujoco":
+        raise RuntimeError("MuJoCo could not render the video here (no working OpenGL)")
+    frames = stick_frames(view, fps, width, height, nao)
     total = len(view.frame_samples(fps))
-    write_video(frames, path, fps, progress=progress, total=total, label=f"video ({used})")
-    return used
+    write_video(frames, path, fps, progress=progress, total=total, label="video (matplotlib)")
+    return "matplotlib"
+
+
+def _child(job: str, path: str) -> int:
+    """``python -m wpg_ros.recording.video JOB PATH``: the MuJoCo renderer's process."""
+    with open(job, "rb") as f:
+        view, fps, width, height = pickle.load(f)
+
+    def report(_label: str, done: int, total: int) -> None:
+        print(done, total, flush=True)  # to the parent's progress bar
+
+    frames = mujoco_frames(view, fps, width, height, None)
+    total = len(view.frame_samples(fps))
+    write_video(frames, path, fps, progress=report, total=total, label="video (mujoco)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_child(*sys.argv[1:3]))
