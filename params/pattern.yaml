@@ -97,3 +97,24 @@ ik:
   static_balance_single_support: false  # eq. 3.12 in double support only (see ik/tasks.py)
   contact_height: 1.0e-3   # a sole whose target z is below this is in contact (support polygon)
   posture_gain: 0.05       # lowest-priority pull to the posture reference, per iteration
+
+gaze:                      # the head's aim (wpg_core.gaze_tracking.GazeSmoother), offline as the
+                           # head_tracker node aims online: keep equal to its parameters of the
+                           # same names in params/nodes.yaml
+  head_height: 0.42        # m: approximate height of the head frame above the floor
+  angular_speed: 1.0       # rad/s: how fast the aim turns (along the head's reach)
+  range_margin: 0.05       # rad kept inside the HeadYaw/HeadPitch limits: a landmark the head
+                           # cannot face from a stance (behind, far below) is aimed at the nearest
+                           # direction it can face, with a warning
+
+limits:                    # what wpg generate / simulate / demo accept (docs/interfaces.md, CLI)
+  max_steps: 2500          # footsteps of one walk (a 100 m goal plans ~2000)
+  max_duration: 2000.0     # s of one walk, start and end holds included (200000 samples at
+                           # T = 0.01 s; ~100 s to generate at the README's speed)
+  min_landmark_distance: 0.15  # m: a landmark closer than this to the head (above the
+                           # mid-stance point at gaze.head_height) at any stance of the walk is
+                           # refused: the gaze direction turns too fast to follow there
+  landmark_pitch_margin: 0.15  # rad: a landmark further below (or above) the head's horizon
+                           # than the HeadPitch limits less this, from any stance, is refused:
+                           # the head frame's pitch is HeadPitch plus the torso's lean (~8 deg
+                           # back), so the last degrees of HeadPitch cannot aim it

@@ -32,6 +32,60 @@ class ParamsError(ValueError):
     """A parameter file with a missing, unknown or bad value."""
 
 
+#: a parameter, footstep or obstacle file larger than this is refused unread (bytes): the
+#: biggest legitimate one, a 2500-step footstep table, is ~0.1 MB
+MAX_FILE_BYTES = 16 * 1024 * 1024
+
+
+def read_yaml(
+    path: str | Path,
+    where: str | None = None,
+    error: type[Exception] = ParamsError,
+    mapping: bool = True,
+    empty: dict | None = None,
+):
+    """The parsed YAML of file ``path``, or ``error`` with one line ``WHERE: reason``.
+
+    The one reader of every parameter, footstep and obstacle file: a missing or unreadable file
+    (OSError), one larger than :data:`MAX_FILE_BYTES`, bytes that are not UTF-8 (a binary file),
+    a YAML syntax error (line and column), a document nested too deep, and (``mapping``) a
+    top-level value that is not a mapping are each one line naming ``where`` (default: the
+    path as given). ``empty``: what an empty file means (default: an error if ``mapping``).
+    """
+    path = Path(path)
+    where = str(path) if where is None else where
+    try:
+        with open(path, "rb") as f:  # bounded: a FIFO or /dev/zero cannot hold it up
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise error(f"{where}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise error(f"{where}: larger than {MAX_FILE_BYTES // (1024 * 1024)} MB")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(
+            f"{where}: not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        reason = exc.problem or exc.context or "syntax error"
+        raise error(f"{where}: not valid YAML ({reason}{at})") from None
+    except yaml.YAMLError as exc:
+        first = (str(exc).strip().splitlines() or ["syntax error"])[0]
+        raise error(f"{where}: not valid YAML ({first})") from None
+    except RecursionError:
+        raise error(f"{where}: not valid YAML (nested too deep)") from None
+    if raw is None and empty is not None:
+        return dict(empty)
+    if mapping and not isinstance(raw, dict):
+        raise error(f"{where}: expected a mapping, got {_show(raw)}")
+    return raw
+
+
 @dataclass(frozen=True)
 class PreviewParams:
     """Weights and horizon of Kajita's preview controller (eq. 2.137).
@@ -105,6 +159,29 @@ class IKParams:
 
 
 @dataclass(frozen=True)
+class GazeParams:
+    """The head's aim when the landmark is out of its reach (``wpg_core.gaze_tracking``).
+
+    The same values as the ``head_tracker`` node's parameters of the same names
+    (params/nodes.yaml), so that ``wpg generate`` and ``wpg demo`` aim alike.
+    """
+
+    head_height: float = 0.42
+    angular_speed: float = 1.0
+    range_margin: float = 0.05
+
+
+@dataclass(frozen=True)
+class LimitsParams:
+    """What ``wpg generate``, ``simulate`` and ``demo`` accept (docs/interfaces.md, CLI)."""
+
+    max_steps: int = 2500
+    max_duration: float = 2000.0
+    min_landmark_distance: float = 0.15
+    landmark_pitch_margin: float = 0.15
+
+
+@dataclass(frozen=True)
 class PatternParams:
     """Everything ``params/pattern.yaml`` holds."""
 
@@ -116,6 +193,8 @@ class PatternParams:
     swing: SwingParams = field(default_factory=SwingParams)
     ik: IKParams = field(default_factory=IKParams)
     landmark: tuple[float, float, float] = (1.0, 1.0, 0.5)
+    gaze: GazeParams = field(default_factory=GazeParams)
+    limits: LimitsParams = field(default_factory=LimitsParams)
 
     def replace(self, **changes: Any) -> PatternParams:
         """A copy with top-level fields or ``section.field`` keys changed."""
@@ -270,12 +349,25 @@ _SCALARS = {bool: _bool, int: _int, float: _float, str: _str}
 
 def load_pattern_params(path: str | Path | None = None) -> PatternParams:
     """Read ``params/pattern.yaml`` (or ``path``) into :class:`PatternParams`."""
+    where = str(path) if path is not None else DEFAULT_PATTERN_PARAMS.name
     path = Path(path) if path is not None else DEFAULT_PATTERN_PARAMS
-    with open(path, encoding="utf-8") as f:
-        raw = yaml.safe_load(f) or {}
-    params = from_dict(PatternParams, raw, path.name)
+    raw = read_yaml(path, where, empty={})
+    params = from_dict(PatternParams, raw, where)
     if params.swing.profile not in ("cubic", "linear"):
-        raise ParamsError(f"{path.name}: swing.profile must be cubic or linear")
+        raise ParamsError(f"{where}: swing.profile must be cubic or linear")
     if params.ik.solver not in ("qp", "nullspace"):
-        raise ParamsError(f"{path.name}: ik.solver must be qp or nullspace")
+        raise ParamsError(f"{where}: ik.solver must be qp or nullspace")
+    lim, gaze = params.limits, params.gaze
+    for key, value in (
+        ("limits.max_steps", lim.max_steps),
+        ("limits.max_duration", lim.max_duration),
+        ("limits.min_landmark_distance", lim.min_landmark_distance),
+        ("limits.landmark_pitch_margin", lim.landmark_pitch_margin),
+        ("gaze.head_height", gaze.head_height),
+        ("gaze.angular_speed", gaze.angular_speed),
+    ):
+        if not value > 0:
+            raise ParamsError(f"{where}: {key} must be positive, got {value}")
+    if not 0.0 <= gaze.range_margin < 0.5:
+        raise ParamsError(f"{where}: gaze.range_margin must be in [0, 0.5) rad")
     return params

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
+from .config import read_yaml
 from .paths import PARAMS_DIR
 
 SIDES = ("left", "right")
@@ -37,10 +37,14 @@ INITIAL_LEFT = (0.0, 0.1, 0.0)
 
 #: Keys a footstep file may override, mapped onto ``PatternParams.replace`` keys.
 OVERRIDE_KEYS = {
-    "t_ss": "timing.t_ss", "t_ds": "timing.t_ds",
-    "start_hold": "timing.start_hold", "start_shift": "timing.start_shift",
-    "end_shift": "timing.end_shift", "end_hold": "timing.end_hold",
-    "z_c": "com_height", "com_height": "com_height",
+    "t_ss": "timing.t_ss",
+    "t_ds": "timing.t_ds",
+    "start_hold": "timing.start_hold",
+    "start_shift": "timing.start_shift",
+    "end_shift": "timing.end_shift",
+    "end_hold": "timing.end_hold",
+    "z_c": "com_height",
+    "com_height": "com_height",
 }
 
 #: Largest relative yaw between the two feet standing together (default of validate_plan).
@@ -95,7 +99,7 @@ class Footstep:
         """Points (…, 2) of this sole's frame expressed in ``world``."""
         return np.asarray(points, dtype=float) @ self.rotation2d.T + self.position
 
-    def compose(self, side: str, sx: float, sy: float, stheta: float) -> "Footstep":
+    def compose(self, side: str, sx: float, sy: float, stheta: float) -> Footstep:
         """The footstep (sx, sy, sθ) of Fig. 4.1, expressed in this footstep's frame."""
         x, y = self.to_world([sx, sy])
         return Footstep(side, float(x), float(y), self.theta + stheta)
@@ -158,8 +162,9 @@ def table_from_dict(raw, source: str = "") -> FootstepTable:
         raise FootstepError(f"{where}expected a mapping with 'steps', got {type(raw).__name__}")
     unknown = sorted(set(raw) - {"steps", "landmark"} - set(OVERRIDE_KEYS))
     if unknown:
-        raise FootstepError(f"{where}unknown key(s) {unknown}; allowed: steps, landmark, "
-                            f"{', '.join(OVERRIDE_KEYS)}")
+        raise FootstepError(
+            f"{where}unknown key(s) {unknown}; allowed: steps, landmark, {', '.join(OVERRIDE_KEYS)}"
+        )
     rows = raw.get("steps")
     if not isinstance(rows, list) or not rows:
         raise FootstepError(f"{where}steps must be a non-empty list of [sx, sy, stheta_deg]")
@@ -193,14 +198,7 @@ def table_from_dict(raw, source: str = "") -> FootstepTable:
 def load_footstep_table(path: str | Path) -> FootstepTable:
     """Read a footstep table file (YAML of the contract; sθ in degrees in the file)."""
     path = Path(path)
-    try:
-        with open(path, encoding="utf-8") as f:
-            raw = yaml.safe_load(f)
-    except OSError as exc:
-        raise FootstepError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        first = str(exc).strip().splitlines()[0]
-        raise FootstepError(f"{path}: not valid YAML ({first})") from None
+    raw = read_yaml(path, str(path), FootstepError, mapping=False)
     return table_from_dict(raw, str(path))
 
 
@@ -209,8 +207,9 @@ def apply_overrides(params, table: FootstepTable):
     return params.replace(**table.overrides) if table.overrides else params
 
 
-def plan_from_table(table: FootstepTable, initial: dict[str, Footstep] | None = None
-                    ) -> FootstepPlan:
+def plan_from_table(
+    table: FootstepTable, initial: dict[str, Footstep] | None = None
+) -> FootstepPlan:
     """Absolute footsteps of a relative table (Fig. 4.1), from ``initial`` (the contract's stance
     by default). The foot of step 1 is the left one if its sy > 0, the right one if sy < 0; the
     sides then alternate."""
@@ -226,8 +225,9 @@ def plan_from_table(table: FootstepTable, initial: dict[str, Footstep] | None = 
                 raise FootstepError(f"step {n}: {name} = {v} is not a finite number")
     sy1 = steps[0, 1]
     if sy1 == 0.0:
-        raise FootstepError("step 1: sy = 0 does not say which foot moves first "
-                            "(sy > 0: left, sy < 0: right)")
+        raise FootstepError(
+            "step 1: sy = 0 does not say which foot moves first (sy > 0: left, sy < 0: right)"
+        )
     side = "left" if sy1 > 0.0 else "right"
     previous = initial[other(side)]
     plan = []
@@ -239,6 +239,7 @@ def plan_from_table(table: FootstepTable, initial: dict[str, Footstep] | None = 
 
 
 # -- validation -------------------------------------------------------------------------------
+
 
 def leg_reach(nao, com_height: float) -> float:
     """Upper bound (m) of the horizontal distance from a hip joint to its sole origin.
@@ -262,7 +263,8 @@ def leg_reach(nao, com_height: float) -> float:
     if not 0.0 < h < leg:
         raise FootstepError(
             f"com_height = {com_height} m puts the hips {h + foot:.4f} m above the floor, "
-            f"outside the legs' reach ({foot} to {leg + foot:.5f} m)")
+            f"outside the legs' reach ({foot} to {leg + foot:.5f} m)"
+        )
     return math.sqrt(leg * leg - h * h)
 
 
@@ -283,14 +285,14 @@ def convex_polygons_intersect(a: np.ndarray, b: np.ndarray) -> bool:
         edges = np.roll(poly, -1, axis=0) - poly
         normals = np.column_stack([edges[:, 1], -edges[:, 0]])
         pa, pb = a @ normals.T, b @ normals.T
-        if np.any((pa.max(axis=0) <= pb.min(axis=0) + 1e-12)
-                  | (pb.max(axis=0) <= pa.min(axis=0) + 1e-12)):
+        if np.any(
+            (pa.max(axis=0) <= pb.min(axis=0) + 1e-12) | (pb.max(axis=0) <= pa.min(axis=0) + 1e-12)
+        ):
             return False
     return True
 
 
-def validate_plan(plan: FootstepPlan, nao, com_height: float, max_turn: float = MAX_TURN
-                  ) -> None:
+def validate_plan(plan: FootstepPlan, nao, com_height: float, max_turn: float = MAX_TURN) -> None:
     """Raise :class:`FootstepError` (one line) if the plan cannot be walked.
 
     For every step n (1-based), with the landing foot f_n and the foot that supports while it
@@ -312,8 +314,10 @@ def validate_plan(plan: FootstepPlan, nao, com_height: float, max_turn: float = 
         raise FootstepError(f"initial must give both soles, got {sorted(plan.initial)}")
     if not plan.steps:
         raise FootstepError("the plan has no steps")
-    for label, foot in [*((f"initial {s} sole", f) for s, f in plan.initial.items()),
-                        *((f"step {n}", f) for n, f in enumerate(plan.steps, start=1))]:
+    for label, foot in [
+        *((f"initial {s} sole", f) for s, f in plan.initial.items()),
+        *((f"step {n}", f) for n, f in enumerate(plan.steps, start=1)),
+    ]:
         for name in ("x", "y", "theta"):
             v = getattr(foot, name)
             if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v)):
@@ -329,8 +333,9 @@ def validate_plan(plan: FootstepPlan, nao, com_height: float, max_turn: float = 
     expected = plan.steps[0].side
     for n, foot in enumerate(plan.steps, start=1):
         if foot.side != expected:
-            raise FootstepError(f"step {n}: the {foot.side} foot moves twice in a row "
-                                f"(steps must alternate feet)")
+            raise FootstepError(
+                f"step {n}: the {foot.side} foot moves twice in a row (steps must alternate feet)"
+            )
         support = feet[other(foot.side)]
         _check_pair(f"step {n}", foot, support, nao, max_turn)
         psi = support.theta + 0.5 * float(wrap_angle(foot.theta - support.theta))
@@ -340,7 +345,8 @@ def validate_plan(plan: FootstepPlan, nao, com_height: float, max_turn: float = 
         if d > reach:
             raise FootstepError(
                 f"step {n}: {d:.3f} m from the support foot (hip spacing {spacing:.2f} m "
-                f"removed) exceeds the leg reach {reach:.3f} m at z_c = {com_height} m")
+                f"removed) exceeds the leg reach {reach:.3f} m at z_c = {com_height} m"
+            )
         feet[foot.side] = foot
         expected = other(foot.side)
 
@@ -349,12 +355,15 @@ def _check_pair(label: str, foot: Footstep, support: Footstep, nao, max_turn: fl
     left, right = (foot, support) if foot.side == "left" else (support, foot)
     turn = float(wrap_angle(foot.theta - support.theta))
     if abs(turn) > max_turn:
-        raise FootstepError(f"{label}: the feet would be turned {math.degrees(turn):.1f} deg "
-                            f"apart, more than {math.degrees(max_turn):.1f} deg")
+        raise FootstepError(
+            f"{label}: the feet would be turned {math.degrees(turn):.1f} deg "
+            f"apart, more than {math.degrees(max_turn):.1f} deg"
+        )
     y_left = right.to_local(left.position)[1]
     if not y_left > 0.0:
-        raise FootstepError(f"{label}: the {foot.side} foot would cross the {support.side} foot "
-                            f"(left sole at y = {y_left:.4f} m in the right sole frame)")
+        raise FootstepError(
+            f"{label}: the {foot.side} foot would cross the {support.side} foot "
+            f"(left sole at y = {y_left:.4f} m in the right sole frame)"
+        )
     if convex_polygons_intersect(sole_polygon(foot, nao), sole_polygon(support, nao)):
-        raise FootstepError(f"{label}: the {foot.side} foot would overlap the "
-                            f"{support.side} foot")
+        raise FootstepError(f"{label}: the {foot.side} foot would overlap the {support.side} foot")

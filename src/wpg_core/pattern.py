@@ -42,7 +42,8 @@ import pinocchio as pin
 from .config import PatternParams
 from .footsteps import FootstepPlan, FootstepTable, initial_stance, plan_from_table, validate_plan
 from .gaze import gaze_angles
-from .ik import IKTargets, PrioritizedIK, initial_configuration
+from .gaze_tracking import aim_points, head_ranges, stance_heading
+from .ik import IKError, IKTargets, PrioritizedIK, initial_configuration
 from .model import NaoModel
 from .online import correction_gains
 from .preview import PreviewGains, preview_batch, preview_gains_from, rest_error_sum
@@ -52,6 +53,14 @@ from .zmp_reference import Timeline, build_timeline, phase_kinds, support_sides,
 
 SIDES = ("right", "left")
 FIXED_POINT = 1.0e-12  # a standing sample that moves no coordinate by more is the still stance
+#: ... or, below this, one that moves them no less than the ROUND_OFF_SAMPLES before it: the
+#: round-off floor of a stance far from the posture reference (a head turned to its limit)
+ROUND_OFF = 1.0e-10
+ROUND_OFF_SAMPLES = 3
+#: wall-clock limits (s) of the offline IK: the standing stance settles in ~13 samples (~5 ms),
+#: a walk sample takes ~0.2 ms; beyond these something is wrong (an IKError, not a hang)
+SETTLE_TIME_LIMIT = 5.0
+SAMPLE_TIME_LIMIT = 2.0
 
 #: progress(stage_label, done, total)
 Progress = Callable[[str, int, int], None]
@@ -85,6 +94,10 @@ class WalkResult:
     phase: np.ndarray  # (K,) 'single' | 'double'
     stages: list[StageResult] = field(default_factory=list)
     compute_time: float = 0.0
+    #: (K, 3) the head's aim per sample when the landmark is out of its reach from some stance
+    #: (wpg_core.gaze_tracking.aim_points), else None (the aim is the landmark)
+    aims: np.ndarray | None = None
+    gaze_warning: str | None = None  # the first such stance's warning (one line)
 
     @property
     def final(self) -> StageResult:
@@ -119,7 +132,12 @@ class PikStream:
         return hit[1]
 
     def solve(
-        self, com: np.ndarray, support: str, feet: dict[str, np.ndarray], landmark: np.ndarray
+        self,
+        com: np.ndarray,
+        support: str,
+        feet: dict[str, np.ndarray],
+        landmark: np.ndarray,
+        deadline: float | None = None,
     ):
         head = self.ik.stack.frame_translation(self.q, self._head)
         yaw, pitch = gaze_angles(head, landmark)
@@ -129,7 +147,9 @@ class PikStream:
             feet={side: self._sole(side, feet[side]) for side in SIDES},
             gaze=(float(yaw), float(pitch)),
         )
-        res = self.ik.solve(self.q, targets, steps=self.ik.params.sample_iterations)
+        res = self.ik.solve(
+            self.q, targets, steps=self.ik.params.sample_iterations, deadline=deadline
+        )
         self.q_before = self.q
         self.q = res.q
         return res
@@ -151,6 +171,7 @@ def start_configuration(
     feet: dict[str, np.ndarray],
     landmark,
     max_samples: int = 1000,
+    time_limit: float = SETTLE_TIME_LIMIT,
 ) -> np.ndarray:
     """The still stance a walk starts from: :func:`initial_configuration` on the soles ``feet``
     (side -> [x, y, z, yaw]), then standing PIK samples (CoM above the soles' midpoint, gaze at
@@ -159,6 +180,9 @@ def start_configuration(
     Sets ``ik``'s posture reference to the initial configuration. Offline and online (both
     ``pik_solver`` stages) start from this q, so the standing samples before a walk leave it
     unchanged and the online walk equals the offline one (wpg_core.online).
+
+    :class:`IKError` (one line) if it does not settle within ``max_samples`` samples per PIK or
+    ``time_limit`` s of wall clock in all.
     """
     soles = {s: sole_pose(np.asarray(feet[s], dtype=float)) for s in SIDES}
     q0 = initial_configuration(nao, params.com_height, soles, params=params.ik)
@@ -183,14 +207,30 @@ def start_configuration(
         posture=q0,
     )
     q = q0
+    deadline = time.perf_counter() + time_limit
     for stage_ik in (fast, ik):
         stream = PikStream(nao, stage_ik, q)
+        moves: list[float] = []
         for _ in range(max_samples):
-            res = stream.solve(com, "right", feet, landmark)
-            if res.iterations == 0 or np.abs(stream.q - stream.q_before).max() <= FIXED_POINT:
+            try:
+                res = stream.solve(com, "right", feet, landmark, deadline=deadline)
+            except IKError:
+                raise IKError(
+                    f"the standing stance did not settle within {time_limit:g} s"
+                ) from None
+            move = float(np.abs(stream.q - stream.q_before).max())
+            if res.iterations == 0 or move <= FIXED_POINT:
+                break
+            moves.append(move)
+            last = moves[-ROUND_OFF_SAMPLES - 1 :]
+            if (
+                len(last) > ROUND_OFF_SAMPLES
+                and max(last) <= ROUND_OFF
+                and last[-1] >= min(last[:-1])
+            ):
                 break
         else:
-            raise RuntimeError(f"the standing stance did not settle in {max_samples} PIK samples")
+            raise IKError(f"the standing stance did not settle in {max_samples} PIK samples")
         q = stream.q
     return q
 
@@ -212,6 +252,8 @@ class PatternGenerator:
         self.ik = PrioritizedIK(nao, params.ik, solver=solver)
         self.gains: PreviewGains = preview_gains_from(params, nao.gravity)
         self.gains2: PreviewGains = correction_gains(params, nao.gravity)
+        #: set by the caller's landmark check (wpg_core.gaze_tracking.check_landmark)
+        self.landmark_warning: str | None = None
 
     # -- stages ---------------------------------------------------------------------------
     def plan(self, table: FootstepTable) -> FootstepPlan:
@@ -230,8 +272,13 @@ class PatternGenerator:
         q_start,
         progress: Progress | None,
     ) -> StageResult:
-        """PIK over every sample, each warm-started from the previous one (Fig. 3.5)."""
+        """PIK over every sample, each warm-started from the previous one (Fig. 3.5).
+
+        ``landmark``: (3,), or (n, 3) an aim per sample. :class:`IKError` (one line) if a
+        sample takes more than ``SAMPLE_TIME_LIMIT`` s.
+        """
         n = len(com_xy)
+        aims = landmark if np.ndim(landmark) == 2 else None
         com = np.column_stack([com_xy, np.full(n, self.params.com_height)])
         stream = PikStream(self.nao, ik, q_start)
         qs = np.empty((n, self.nao.model.nq))
@@ -240,7 +287,19 @@ class PatternGenerator:
         t0 = time.perf_counter()
         step = max(1, n // 50)
         for k in range(n):
-            res = stream.solve(com[k], str(support[k]), {s: feet[s][k] for s in SIDES}, landmark)
+            try:
+                res = stream.solve(
+                    com[k],
+                    str(support[k]),
+                    {s: feet[s][k] for s in SIDES},
+                    landmark if aims is None else aims[k],
+                    deadline=time.perf_counter() + SAMPLE_TIME_LIMIT,
+                )
+            except IKError:
+                raise IKError(
+                    f"{label}: the PIK of sample {k + 1} of {n} took more than "
+                    f"{SAMPLE_TIME_LIMIT:g} s"
+                ) from None
             qs[k], iterations[k], converged[k] = res.q, res.iterations, res.converged
             if progress is not None and (k % step == 0 or k == n - 1):
                 progress(label, k + 1, n)
@@ -285,8 +344,20 @@ class PatternGenerator:
         state0[0] = zmp_ref[0]
         first = preview_batch(self.gains, zmp_ext, state0, rest_error_sum(self.gains, zmp_ref[0]))
 
+        # The head's aim: the landmark, or where the head can face it from (gaze_tracking, as
+        # the head_tracker node aims online), from the stage-1 CoM and the soles' headings.
+        headings = stance_heading(feet_ext["right"][:, 3], feet_ext["left"][:, 3])
+        aims, gaze_warning = aim_points(
+            landmark,
+            first.com,
+            headings,
+            p.sample_time,
+            p.gaze,
+            head_ranges(self.nao, 0.0),
+        )
+        aim0 = landmark if aims is None else aims[0]
         qp_solves = getattr(self.ik.solver, "qp_solves", 0)
-        q0 = start_configuration(self.nao, self.ik, p, {s: feet[s][0] for s in SIDES}, landmark)
+        q0 = start_configuration(self.nao, self.ik, p, {s: feet[s][0] for s in SIDES}, aim0)
         # the settling solved no QP: it used no solver state, so a fresh PIK settles to the
         # same stance bit for bit (stage 2 below reuses it)
         stance_is_stateless = getattr(self.ik.solver, "qp_solves", 0) == qp_solves
@@ -299,9 +370,18 @@ class PatternGenerator:
             feet=feet,
             support=support,
             phase=phase_kinds(timeline),
+            aims=None if aims is None else aims[:n],
+            gaze_warning=gaze_warning,
         )
         s1 = self._pik_stage(
-            "stage 1", self.ik, first.com, feet_ext, support_ext, landmark, q0, progress
+            "stage 1",
+            self.ik,
+            first.com,
+            feet_ext,
+            support_ext,
+            landmark if aims is None else aims,
+            q0,
+            progress,
         )
         if stages == 2:
             # Stage 2: preview control of the ZMP deviation (Fig. 3.6). The robot stood still
@@ -332,9 +412,7 @@ class PatternGenerator:
                 ik2.set_posture(self.ik.stack.q_ref)
                 q0_2 = q0
             else:
-                q0_2 = start_configuration(
-                    self.nao, ik2, p, {s: feet[s][0] for s in SIDES}, landmark
-                )
+                q0_2 = start_configuration(self.nao, ik2, p, {s: feet[s][0] for s in SIDES}, aim0)
             # The stage-2 CoM already moves (by < 1 mm) during the N_L samples before sample 0,
             # where stage 2 previews the walk's first corrections: the PIK tracks it there too,
             # standing on the first soles (support 'right', as wpg_core.online stands), exactly
@@ -356,7 +434,9 @@ class PatternGenerator:
                 np.vstack([pre_com, first.com[: n + 1] + correction_com]),
                 feet_pre,
                 support_pre,
-                landmark,
+                landmark
+                if aims is None
+                else np.vstack([np.repeat(aims[:1], h, axis=0), aims[: n + 1]]),
                 q0_2,
                 progress,
             )

@@ -60,6 +60,25 @@ class Twist:
         return max(abs(self.vx), abs(self.vy), abs(self.wz)) <= STILL
 
 
+def clip_report(twist: Twist, limits, step_period: float) -> str | None:
+    """One line saying which components of ``twist`` :func:`step_motion` clips to the per-step
+    ``limits`` (a :class:`~wpg_core.planner.PlannerLimits`) over ``step_period`` s, and to
+    what; None if none is clipped."""
+    asked = np.array([twist.vx, twist.vy, twist.wz]) * step_period
+    got = step_motion(twist, step_period, limits)
+    parts = []
+    for name, unit, a, g in zip(("vx", "vy", "wz"), ("m/s", "m/s", "rad/s"), asked, got):
+        if abs(a) > STILL and abs(a - g) > 1e-12:
+            parts.append(f"{name} {a / step_period:g} -> {g / step_period:.4g} {unit}")
+    if not parts:
+        return None
+    return (
+        f"twist clipped to the step limits ({', '.join(parts)}; per {step_period:g} s step: "
+        f"forward {limits.max_forward:g} m, backward {limits.max_backward:g} m, lateral "
+        f"{limits.max_lateral:g} m, turn {limits.max_turn:g} rad)"
+    )
+
+
 def step_motion(twist: Twist, step_period: float, limits) -> np.ndarray:
     """d = twist · T_step clipped to the per-step limits: (d_x, d_y, d_θ) of M per step."""
     d = np.array([twist.vx, twist.vy, twist.wz]) * step_period

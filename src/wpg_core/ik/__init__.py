@@ -53,11 +53,18 @@ Collision step control: eq. 3.9 is a velocity damper linearised at the start of 
 for the pairs already within d_i; a long step (a far target from a cold start) can jump over it.
 If a step takes the closest pair below d_s (and closer than before), it is halved, up to
 ``BACKTRACK`` times. Along a walk the steps are millimetres and this never triggers.
+
+Bounds (no loop of the IK can hang): a ``solve`` takes at most max(``try_max``, ``steps``)
+steps, each at most ``BACKTRACK`` integrations; a QP level at most proxsuite's ``max_iter`` x
+``max_iter_in`` iterations (``qp.py``); and a ``deadline`` (``time.perf_counter()`` value)
+stops a ``solve`` between steps and between QP levels with :class:`IKTimeoutError` (the offline
+generator's time limits, ``wpg_core.pattern``).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -67,6 +74,7 @@ import pinocchio as pin
 from ..config import IKParams
 from ..model import NaoModel
 from .collision import SelfCollision
+from .errors import IKError, IKTimeoutError
 from .nullspace import NullspaceSolver
 from .qp import CascadeQPSolver
 from .tasks import TaskStack, error_dict, support_polygon, yaw_pitch  # noqa: F401 (re-export)
@@ -75,6 +83,8 @@ STALL_AFTER = 8  # steps in a row without a new lowest error: stalled
 BACKTRACK = 6  # step halvings at most when a step would enter the security distance
 
 __all__ = [
+    "IKError",
+    "IKTimeoutError",
     "IKTargets",
     "IKResult",
     "PrioritizedIK",
@@ -172,6 +182,7 @@ class PrioritizedIK:
         try_max: int | None = None,
         velocity_dt: float | None = None,
         steps: int = 0,
+        deadline: float | None = None,
     ) -> IKResult:
         """Iterate the stack from ``q0`` (warm start: the previous sample's solution).
 
@@ -183,6 +194,9 @@ class PrioritizedIK:
         many steps, no tolerance test; then the seed's loop below goes on only if a task is
         still beyond ``sample_tolerance_scale`` times its tolerance (see the module docstring:
         fixed steps). ``converged`` is then: within that scaled tolerance.
+
+        ``deadline`` (a ``time.perf_counter()`` value, default none): :class:`IKTimeoutError` if a
+        step or a QP level would start after it.
         """
         p, nao, stack = self.params, self.nao, self.stack
         gain = p.warm_gain if gain is None else gain
@@ -222,6 +236,10 @@ class PrioritizedIK:
                     converged = False
                     break
             prev_sq = stack._sq
+            if deadline is not None and time.perf_counter() > deadline:
+                raise IKTimeoutError(f"the IK ran past its time limit after {k} steps")
+            if isinstance(self.solver, CascadeQPSolver):
+                self.solver.deadline = deadline
             x = self.solver.step(stack)
             if np.count_nonzero(np.isfinite(x)) != len(x):
                 converged = False
@@ -322,5 +340,6 @@ def initial_configuration(
         q, targets, gain=params.cv_gain, try_max=max(params.try_max, 200), velocity_dt=0.0
     )
     if not res.converged:
-        raise RuntimeError(f"initial_configuration did not converge: {res.errors}")
+        errors = ", ".join(f"{name} {float(v):.3g}" for name, v in res.errors.items())
+        raise IKError(f"initial_configuration did not converge ({errors})")
     return res.q

@@ -45,9 +45,13 @@ How it is solved here (fast, and robust to redundant equalities):
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import proxsuite
 from scipy.linalg import lapack
+
+from .errors import IKTimeoutError
 
 INF = 1.0e20
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -120,6 +124,9 @@ class CascadeQPSolver:
         self._l = np.full(self.n_in, -INF)
         self._u = np.full(self.n_in, INF)
         self.qp_solves = 0  # statistics: how often a QP was needed
+        #: time.perf_counter() after which no further QP is started (IKTimeoutError); None: none.
+        #: Set by PrioritizedIK.solve. One QP is bounded by its max_iter x max_iter_in.
+        self.deadline: float | None = None
         # one-pass path: [coupling rows; the 17 task rows] in a C buffer (M.T is Fortran), and
         # every work array of ``_fast_step`` with its views made once
         from .tasks import N_TASK_ROWS, ROWS
@@ -182,7 +189,7 @@ class CascadeQPSolver:
             qp.settings.eps_rel = 0.0
             qp.settings.verbose = False
             qp.settings.max_iter = 200  # warm-started levels take 2-40 iterations
-            qp.settings.max_iter_in = 200
+            qp.settings.max_iter_in = 20  # per outer: 4200 in all (~0.15 s); more never solved one
             qp.settings.initial_guess = (
                 proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             )
@@ -218,6 +225,8 @@ class CascadeQPSolver:
             C[row : row + k, :nv] = Cs @ Zp  # C_i x - w <= d_i
             C[row : row + k, nv : nv + k] = -np.eye(k)
             u[row : row + k] = ds - Cs @ x
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise IKTimeoutError(f"the QP of level {i} ran past the IK's time limit")
         qp = self._qp(i)
         qp.update(H=H, g=g, C=C, l=l, u=u)
         qp.solve()

@@ -19,37 +19,86 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 
 def _finite3(values, what: str) -> np.ndarray:
     v = np.asarray(values, dtype=float)
     if v.shape != (3,):
-        raise ValueError(f"{what} must be three numbers, got {list(np.ravel(v))}")
-    for i, x in enumerate(v):
+        raise ValueError(f"{what} must be three numbers, got {np.ravel(v).tolist()}")
+    for i, x in enumerate(v.tolist()):
         if not math.isfinite(x):
-            raise ValueError(f"{what} {list(v)}: value {i + 1} is {x}, not a finite number")
+            raise ValueError(f"{what} {v.tolist()}: value {i + 1} is {x}, not a finite number")
     return v
 
 
-def check_inputs(goal, landmark, obstacles=None):
+def check_inputs(goal, landmark, obstacles=None, warnings=None):
     """Refuse bad input before any process starts (ValueError / FootstepError, one line);
     ``goal=None``: a velocity walk (nothing to plan here); ``landmark=None``: the pattern
-    parameters' (``params/pattern.yaml`` ``landmark``). Returns (goal, landmark) as arrays."""
+    parameters' (``params/pattern.yaml`` ``landmark``). Returns (goal, landmark) as arrays.
+
+    The landmark and the plan are checked as ``wpg generate`` checks them
+    (:func:`wpg_ros.cli.generate.check_landmark_along`, ``check_walk_limits``): a landmark too
+    close to the head's path or too far below or above it from some stance (of the plan to
+    ``goal``; the initial stance for a velocity walk) is refused, one behind the robot is
+    walked with the head at the nearest direction it can face (``warnings``, a list, gets the
+    warning; the head_tracker node also WARNs on /diagnostics); more steps or a longer walk
+    than ``params/pattern.yaml`` ``limits`` allow are refused."""
     from wpg_core.config import load_pattern_params
-    from wpg_core.footsteps import initial_stance
+    from wpg_core.footsteps import FootstepPlan, initial_stance
     from wpg_core.model import NaoModel
     from wpg_core.planner import obstacles_from_dict, plan_to_goal
+    from wpg_core.zmp_reference import build_timeline
+    from wpg_ros.cli.generate import GenerateError, check_landmark_along, check_walk_limits
 
-    pattern = load_pattern_params(None)
+    pattern, nao = load_pattern_params(None), NaoModel()
     landmark = _finite3(pattern.landmark if landmark is None else landmark, "--landmark")
+    plan = FootstepPlan(initial=initial_stance(), steps=[])
     if goal is not None:
         goal = _finite3(goal, "--goal")
         obs = obstacles_from_dict({"obstacles": obstacles}) if obstacles else ()
-        plan = plan_to_goal(initial_stance(), goal, pattern, NaoModel(), obstacles=obs)
+        plan = plan_to_goal(initial_stance(), goal, pattern, nao, obstacles=obs)
         if not plan.steps:
             raise ValueError(f"--goal {goal.tolist()} is where the robot already stands")
+    try:
+        if plan.steps:
+            timeline = build_timeline(plan, pattern.timing, pattern.sample_time)
+            check_walk_limits(len(plan.steps), timeline.duration, pattern, "--goal")
+        warning = check_landmark_along(landmark, plan, pattern, nao)
+    except GenerateError as exc:
+        raise ValueError(str(exc)) from None
+    if warning is not None and warnings is not None:
+        warnings.append(warning)
     return goal, landmark
+
+
+def _cmd_vel_clipped(cmd_vel) -> str | None:
+    """What the footstep_planner node (its parameters in params/nodes.yaml) clips of the twist
+    (:func:`wpg_core.velocity.clip_report`), or None."""
+    from wpg_core.config import load_pattern_params
+    from wpg_core.paths import PARAMS_DIR
+    from wpg_core.planner import PlannerLimits
+    from wpg_core.velocity import Twist, clip_report
+    from wpg_ros.runtime.parameters import load_params_section
+
+    node = load_params_section(PARAMS_DIR / "nodes.yaml", "footstep_planner")
+    timing = load_pattern_params(None).timing
+    return clip_report(
+        Twist(*map(float, cmd_vel)), PlannerLimits.from_dict(node), timing.t_ss + timing.t_ds
+    )
+
+
+def _check_cmd_vel_time(seconds: float) -> None:
+    """CliError if a velocity walk of ``seconds`` would be longer than params/pattern.yaml
+    ``limits.max_duration``."""
+    from wpg_core.config import load_pattern_params
+    from wpg_ros.cli.errors import CliError
+
+    limit = load_pattern_params(None).limits.max_duration
+    if seconds > limit:
+        raise CliError(
+            f"--cmd-vel-time {seconds:g}: longer than the limit of {limit:g} s "
+            f"(params/pattern.yaml limits.max_duration)"
+        )
 
 
 def start_posture() -> list[float]:
@@ -106,15 +155,17 @@ def _run_demo(args, signals) -> int:
             pass  # implemented (it needs arguments): nao_hal builds it
     obstacles = None
     if args.obstacles:
-        from wpg_core.planner import PlannerError, load_obstacles
+        from wpg_core.config import ParamsError, read_yaml
+        from wpg_core.planner import PlannerError, obstacles_from_dict
 
         try:
-            load_obstacles(args.obstacles)  # the one-line error before anything starts
-        except PlannerError as exc:
+            raw = read_yaml(args.obstacles)
+            obstacles_from_dict(raw, args.obstacles)  # the one-line error before anything starts
+        except (ParamsError, PlannerError) as exc:
             raise CliError(str(exc)) from None
-        with open(args.obstacles, encoding="utf-8") as f:
-            obstacles = yaml.safe_load(f)["obstacles"]
+        obstacles = raw["obstacles"]
     cmd_vel = None
+    warnings: list[str] = []
     if args.cmd_vel is not None:
         try:
             cmd_vel = _finite3(args.cmd_vel, "--cmd-vel")
@@ -122,12 +173,21 @@ def _run_demo(args, signals) -> int:
             raise CliError(str(exc)) from None
         if not (math.isfinite(args.cmd_vel_time) and args.cmd_vel_time > 0):
             raise CliError(f"--cmd-vel-time {args.cmd_vel_time}: must be > 0 s")
+        clipped = _cmd_vel_clipped(cmd_vel)
+        if clipped:
+            print(f"wpg demo: warning: --cmd-vel {cmd_vel.tolist()}: {clipped}", file=sys.stderr)
+        _check_cmd_vel_time(args.cmd_vel_time)
     try:
         goal, landmark = check_inputs(
-            None if cmd_vel is not None else args.goal, args.landmark, obstacles=obstacles
+            None if cmd_vel is not None else args.goal,
+            args.landmark,
+            obstacles=obstacles,
+            warnings=warnings,
         )
     except (ValueError, FootstepError) as exc:
         raise CliError(str(exc)) from None
+    for warning in warnings:
+        print(f"wpg demo: warning: {warning}", file=sys.stderr, flush=True)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")

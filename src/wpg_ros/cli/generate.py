@@ -12,8 +12,9 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
-from wpg_core.config import ParamsError, load_pattern_params
+from wpg_core.config import ParamsError, load_pattern_params, read_yaml
 from wpg_core.footsteps import (
     SCENARIOS,
     FootstepError,
@@ -21,13 +22,62 @@ from wpg_core.footsteps import (
     load_footstep_table,
     scenario_path,
 )
+from wpg_core.gaze_tracking import LandmarkError, check_landmark, head_ranges
+from wpg_core.ik import IKError
 from wpg_core.metrics import summarize
 from wpg_core.model import NaoModel
 from wpg_core.pattern import PatternGenerator, WalkResult
+from wpg_core.zmp_reference import build_timeline
 
 
 class GenerateError(ValueError):
     """Bad input to ``wpg generate`` (one line)."""
+
+
+def file_error(path, exc: BaseException) -> str:
+    """One line ``path: reason`` for a file a loader could not read or parse (for loaders that
+    do not read through :func:`wpg_core.config.read_yaml` yet: it says why)."""
+    try:
+        read_yaml(path, mapping=False)
+    except ParamsError as err:
+        return str(err)
+    return f"{path}: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}"
+
+
+#: what a loader that does not read through read_yaml lets out on a bad file
+FILE_ERRORS = (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError)
+
+
+def check_walk_limits(n_steps: int, duration: float | None, params, what: str) -> None:
+    """GenerateError if a walk has more steps or lasts longer than ``params.limits`` allows
+    (params/pattern.yaml ``limits``; docs/interfaces.md, CLI)."""
+    lim = params.limits
+    if n_steps > lim.max_steps:
+        raise GenerateError(
+            f"{what}: {n_steps} steps, more than the limit of {lim.max_steps} "
+            f"(params/pattern.yaml limits.max_steps)"
+        )
+    if duration is not None and duration > lim.max_duration:
+        raise GenerateError(
+            f"{what}: the walk lasts {duration:.0f} s, longer than the limit of "
+            f"{lim.max_duration:g} s (params/pattern.yaml limits.max_duration)"
+        )
+
+
+def check_landmark_along(landmark, plan, params, nao) -> str | None:
+    """:func:`wpg_core.gaze_tracking.check_landmark` with the pattern's limits: GenerateError
+    for a landmark the head cannot aim at, the warning (or None) for one behind the robot."""
+    try:
+        return check_landmark(
+            landmark,
+            plan,
+            params.gaze,
+            head_ranges(nao, 0.0),
+            params.limits.min_landmark_distance,
+            params.limits.landmark_pitch_margin,
+        )
+    except LandmarkError as exc:
+        raise GenerateError(f"--landmark: {exc}") from None
 
 
 def prepare(
@@ -37,7 +87,8 @@ def prepare(
     landmark,
     solver: str | None,
 ):
-    """Load and check everything; returns (generator, table, landmark, title)."""
+    """Load and check everything; returns (generator, table, landmark, title). A landmark
+    the head can face from some stances only is accepted (``warning_of(landmark)`` says so)."""
     if (scenario is None) == (footsteps is None):
         raise GenerateError("give exactly one of --scenario or --footsteps")
     if scenario is not None and scenario not in SCENARIOS:
@@ -47,20 +98,23 @@ def prepare(
         raise GenerateError(f"--footsteps {path}: no such file")
     try:
         params = load_pattern_params(params_file)
-    except (OSError, ParamsError) as exc:
-        raise GenerateError(f"--params {params_file}: {exc}") from None
+    except ParamsError as exc:  # names the file
+        raise GenerateError(str(exc)) from None
     try:
         table = load_footstep_table(path)
-    except FootstepError as exc:
-        raise GenerateError(f"{path.name}: {exc}") from None
+    except FootstepError as exc:  # names the file
+        raise GenerateError(str(exc)) from None
     try:
         params = apply_overrides(params, table)
     except ParamsError as exc:
-        raise GenerateError(f"{path.name}: {exc}") from None
+        raise GenerateError(f"{path}: {exc}") from None
+    check_walk_limits(len(table.steps), None, params, str(path))
     if landmark is not None:
         landmark = np.asarray(landmark, dtype=float)
         if landmark.shape != (3,) or not np.all(np.isfinite(landmark)):
-            raise GenerateError(f"--landmark {list(landmark)}: expected three finite numbers")
+            raise GenerateError(
+                f"--landmark {np.ravel(landmark).tolist()}: expected three finite numbers"
+            )
     elif table.landmark is not None:
         landmark = np.asarray(table.landmark, dtype=float)
     else:
@@ -70,19 +124,40 @@ def prepare(
     nao = NaoModel()
     generator = PatternGenerator(nao, params, solver=solver)
     try:
-        generator.plan(table)  # refuse bad tables before any work or file
+        plan = generator.plan(table)  # refuse bad tables before any work or file
     except FootstepError as exc:
-        raise GenerateError(f"{path.name}: {exc}") from None
+        raise GenerateError(f"{path}: {exc}") from None
+    timeline = build_timeline(plan, params.timing, params.sample_time)
+    check_walk_limits(len(table.steps), timeline.duration, params, str(path))
+    generator.landmark_warning = check_landmark_along(landmark, plan, params, nao)
     return generator, table, landmark, scenario or path.stem
 
 
-def write_outputs(result: WalkResult, nao: NaoModel, out: Path, title: str) -> dict:
-    """run.mcap, summary.json and plots/ into ``out`` (atomically per file)."""
+def walk(generator: PatternGenerator, table, landmark, stages: int, progress) -> WalkResult:
+    """``generator.generate`` with the IK's failure as a GenerateError (one line)."""
+    try:
+        return generator.generate(table, landmark=landmark, stages=stages, progress=progress)
+    except IKError as exc:
+        raise GenerateError(f"the pattern generator failed: {exc}") from None
+
+
+def gaze_warning(generator: PatternGenerator, result: WalkResult) -> str | None:
+    """The one warning of a walk whose landmark the head cannot face from every stance."""
+    return generator.landmark_warning or result.gaze_warning
+
+
+def write_outputs(
+    result: WalkResult, nao: NaoModel, out: Path, title: str, warning: str | None = None
+) -> dict:
+    """run.mcap, summary.json and plots/ into ``out`` (atomically per file); ``warning``: the
+    gaze warning, in summary.json as ``gaze_warning``."""
     from wpg_ros.recording.plots import write_all
     from wpg_ros.recording.walk_recording import write_walk_mcap
 
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result, nao)
+    if warning is not None:
+        summary["gaze_warning"] = warning
     with tempfile.TemporaryDirectory(dir=out, prefix=".partial-") as tmp:
         tmp = Path(tmp)
         write_walk_mcap(result, nao, tmp / "run.mcap")
@@ -97,6 +172,8 @@ def write_outputs(result: WalkResult, nao: NaoModel, out: Path, title: str) -> d
 
 
 def run(args) -> int:
+    import sys
+
     from wpg_ros.cli.errors import CliError
     from wpg_ros.recording.progress import ProgressBar
     from wpg_ros.recording.summary import generate_text
@@ -110,10 +187,17 @@ def run(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
-    result = generator.generate(
-        table, landmark=landmark, stages=args.stages, progress=ProgressBar()
-    )
-    summary = write_outputs(result, generator.nao, out, title)
+    warning = generator.landmark_warning
+    if warning:
+        print(f"wpg: warning: {warning}", file=sys.stderr, flush=True)
+    try:
+        result = walk(generator, table, landmark, args.stages, ProgressBar())
+    except GenerateError as exc:
+        raise CliError(str(exc)) from None
+    if result.gaze_warning and not warning:  # (the smoother's, between the stances)
+        warning = result.gaze_warning
+        print(f"wpg: warning: {warning}", file=sys.stderr, flush=True)
+    summary = write_outputs(result, generator.nao, out, title, warning)
     print(generate_text(title, summary, out))
     return 0
 

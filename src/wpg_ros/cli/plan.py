@@ -121,24 +121,35 @@ def plot_plan(
 def run(args) -> int:
     from wpg_core.model import NaoModel
     from wpg_ros.cli.errors import CliError
+    from wpg_ros.cli.generate import FILE_ERRORS, file_error
 
     goal = np.asarray(args.goal, dtype=float)
     if not np.all(np.isfinite(goal)):
-        raise CliError(f"--goal {args.goal}: expected three finite numbers")
+        raise CliError(f"--goal {goal.tolist()}: expected three finite numbers")
     landmark = None
     if args.landmark is not None:
         landmark = np.asarray(args.landmark, dtype=float)
         if not np.all(np.isfinite(landmark)):
-            raise CliError(f"--landmark {args.landmark}: expected three finite numbers")
+            raise CliError(f"--landmark {landmark.tolist()}: expected three finite numbers")
     try:
         params = load_pattern_params(args.params)
-    except (OSError, ParamsError) as exc:
-        raise CliError(f"--params {args.params}: {exc}") from None
-    try:
-        cfg = load_planner_config(args.planner)
-        obstacles = load_obstacles(args.obstacles) if args.obstacles else []
-    except PlannerError as exc:
+    except ParamsError as exc:  # names the file
         raise CliError(str(exc)) from None
+    for path, load in ((args.planner, load_planner_config), (args.obstacles, load_obstacles)):
+        if path is None and load is load_obstacles:
+            continue
+        try:
+            loaded = load(path)
+        except PlannerError as exc:
+            raise CliError(str(exc)) from None
+        except FILE_ERRORS as exc:  # (a loader that does not read through read_yaml)
+            raise CliError(file_error(path, exc)) from None
+        if load is load_planner_config:
+            cfg = loaded
+        else:
+            obstacles = loaded
+    if not args.obstacles:
+        obstacles = []
     out = Path(args.out)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise CliError(f"--out {out}: expected a .yaml file")
@@ -150,7 +161,7 @@ def run(args) -> int:
     except FootstepError as exc:
         raise CliError(str(exc)) from None
     if not plan.steps:
-        raise CliError(f"--goal {args.goal}: the robot already stands there; nothing to plan")
+        raise CliError(f"--goal {goal.tolist()}: the robot already stands there; nothing to plan")
     _atomic_write(
         out,
         lambda p: p.write_text(

@@ -107,18 +107,21 @@ def walk_from_run(run_dir: Path, nao):
 
 def planned_walk(args):
     """Run the offline generator (``wpg generate``'s checks and defaults)."""
-    from wpg_ros.cli.generate import GenerateError, prepare
+    import sys
+
+    from wpg_ros.cli.generate import GenerateError, gaze_warning, prepare, walk
     from wpg_ros.recording.progress import ProgressBar
 
     try:
         generator, table, landmark, title = prepare(
             args.scenario, args.footsteps, args.params, args.landmark, args.solver
         )
+        result = walk(generator, table, landmark, args.stages, ProgressBar())
     except GenerateError as exc:
         raise SimulateError(str(exc)) from None
-    result = generator.generate(
-        table, landmark=landmark, stages=args.stages, progress=ProgressBar()
-    )
+    warning = gaze_warning(generator, result)
+    if warning:
+        print(f"wpg: warning: {warning}", file=sys.stderr, flush=True)
     return result, generator.nao, title
 
 
@@ -278,6 +281,7 @@ def run(args) -> int:
     from wpg_core.physics.config import PhysicsParamsError, load_physics_params
     from wpg_core.physics.sim import NaoSim, replay
     from wpg_ros.cli.errors import CliError
+    from wpg_ros.cli.generate import FILE_ERRORS, file_error
     from wpg_ros.recording.progress import ProgressBar
     from wpg_ros.recording.summary import simulate_text
 
@@ -286,8 +290,10 @@ def run(args) -> int:
         raise CliError(f"--out {out}: exists and is not a directory")
     try:
         physics = load_physics_params(args.physics)
-    except (OSError, PhysicsParamsError, KeyError) as exc:
-        raise CliError(f"--physics {args.physics}: {exc}") from None
+    except (PhysicsParamsError, KeyError) as exc:
+        raise CliError(f"--physics: {exc}") from None
+    except FILE_ERRORS as exc:
+        raise CliError(file_error(args.physics, exc)) from None
     try:
         if args.run is not None:
             nao = NaoModel()

@@ -7,7 +7,8 @@ import time
 
 
 class ProgressBar:
-    """``bar(label, done, total)`` redraws one line on a TTY, or logs every 25 % otherwise."""
+    """``bar(label, done, total)`` redraws one line on a TTY, or logs every 25 % otherwise;
+    ``done`` is clamped to [0, ``total``]: it never shows more than 100 %."""
 
     def __init__(self, stream=None, width: int = 32):
         self.stream = stream if stream is not None else sys.stderr
@@ -22,7 +23,8 @@ class ProgressBar:
             if self._label is not None and self.tty:
                 self.stream.write("\n")
             self._label, self._t0, self._last_quarter = label, time.perf_counter(), -1
-        frac = done / total if total else 1.0
+        done = max(0, min(int(done), int(total))) if total > 0 else done
+        frac = min(max(done / total, 0.0), 1.0) if total > 0 else 1.0
         elapsed = time.perf_counter() - self._t0
         if self.tty:
             filled = int(round(frac * self.width))
