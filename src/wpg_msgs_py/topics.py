@@ -15,6 +15,7 @@ from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, Twist, Wrenc
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -181,7 +182,32 @@ FOOT_WRENCH = {
 IMU = Topic("/imu", Imu, STREAM, "torso IMU")
 SENSOR_TOPICS: tuple[Topic, ...] = (FSR, *FOOT_WRENCH.values(), IMU)
 
-BY_NAME: dict[str, Topic] = {t.name: t for t in (*TOPICS, *INTERNAL_TOPICS, *SENSOR_TOPICS)}
+
+# What a viewer needs to draw the robot (Foxglove, RViz): written into every recording;
+# /tf and /tf_static (tf2_msgs/TFMessage, which has no Python wheel) are wpg_msgs_py.tf's.
+ROBOT_DESCRIPTION = Topic(
+    "/robot_description",
+    String,
+    LATCHED,
+    "the NAO's URDF (wpg urdf), latched like robot_state_publisher's",
+)
+MARKERS = Topic(
+    "/wpg/markers",
+    MarkerArray,
+    STREAM,
+    "ZMP reference/preview/real/measured, CoM, support polygon, gaze ray",
+)
+PLAN_MARKERS = Topic(
+    "/wpg/markers/plan",
+    MarkerArray,
+    LATCHED,
+    "the footsteps coloured by side, the landmark, the obstacles",
+)
+VISUAL_TOPICS: tuple[Topic, ...] = (ROBOT_DESCRIPTION, MARKERS, PLAN_MARKERS)
+
+BY_NAME: dict[str, Topic] = {
+    t.name: t for t in (*TOPICS, *INTERNAL_TOPICS, *SENSOR_TOPICS, *VISUAL_TOPICS)
+}
 
 
 def topic(name: str) -> Topic:

@@ -1,0 +1,86 @@
+"""What makes a recording Foxglove- and RViz-ready: the robot, its frames and its markers.
+
+:class:`VisualRecording` writes, into a :class:`~wpg_ros.recording.mcap_io.McapRosWriter`:
+
+* ``/robot_description`` (std_msgs/String, transient local): the URDF of ``wpg urdf``, once;
+* ``/tf_static`` (tf2_msgs/TFMessage, transient local): the fixed frames ``r_sole``, ``l_sole``,
+  ``head``, ``camera_top``, once;
+* ``/tf``: ``world`` -> ``base`` and every link from the commanded configuration, per sample;
+  the measured base (a simulator's or the robot's) as its own frame ``base_measured``;
+* ``/wpg/markers/plan`` (latched): the footsteps coloured by side, the landmark, the obstacles,
+  for each plan;
+* ``/wpg/markers``: ZMP reference / preview / real / measured, CoM, the support polygon and the
+  gaze ray, every ``marker_period_ns`` (10 Hz: a MarkerArray costs ~1.3 ms to build).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wpg_core.model import NaoModel
+from wpg_core.tf_tree import NaoTfTree, base_transform
+from wpg_core.urdf import nao_urdf
+from wpg_msgs_py.markers import plan_markers, sample_markers
+from wpg_msgs_py.tf import TF_QOS, TF_STATIC_QOS, TF_STATIC_TOPIC, TF_TOPIC, TF_TYPE, tf_message
+from wpg_msgs_py.topics import MARKERS, PLAN_MARKERS, ROBOT_DESCRIPTION
+from wpg_ros.recording.mcap_io import McapRosWriter
+
+#: markers every 0.1 s of the walk
+MARKER_PERIOD_NS = 100_000_000
+MEASURED_BASE = "base_measured"
+
+
+class VisualRecording:
+    """The viewer topics of one recording (see the module docstring)."""
+
+    def __init__(self, bag: McapRosWriter, nao: NaoModel, marker_period_ns=MARKER_PERIOD_NS):
+        self.bag, self.nao, self.period = bag, nao, int(marker_period_ns)
+        self.tree = NaoTfTree(nao.params)
+        self._data = nao.model.createData()
+        self._head = nao.frame_id["head"]
+        self._next_markers = 0
+        self._plan_count = 0
+        for topic in (ROBOT_DESCRIPTION, MARKERS, PLAN_MARKERS):
+            bag.add_topic(topic.name, topic.type, topic.qos)
+        bag.add_topic(TF_TOPIC, TF_TYPE, TF_QOS)
+        bag.add_topic(TF_STATIC_TOPIC, TF_TYPE, TF_STATIC_QOS)
+
+    def start(self, stamp_ns: int = 0) -> None:
+        """The robot and its fixed frames (once, at the start)."""
+        from std_msgs.msg import String
+
+        self.bag.write(ROBOT_DESCRIPTION.name, String(data=nao_urdf(self.nao.params)), stamp_ns)
+        self.bag.write_raw(TF_STATIC_TOPIC, tf_message(stamp_ns, self.tree.static()), stamp_ns)
+
+    def plan(self, footsteps, stamp_ns: int, landmark=None, obstacles=()) -> None:
+        """A new plan: ``footsteps`` the soles (initial stance then steps, ``Footstep``s)."""
+        msg = plan_markers(
+            list(footsteps),
+            self.nao.sole,
+            landmark,
+            obstacles,
+            stamp_ns,
+            previous_count=self._plan_count,
+        )
+        self._plan_count = len(footsteps)
+        self.bag.write(PLAN_MARKERS.name, msg, stamp_ns)
+
+    def sample(self, stamp_ns: int, q, points=None, support=None, landmark=None) -> None:
+        """The robot at configuration ``q`` (29,) on /tf; when due, the markers of ``points``
+        ({marker namespace: point}), the ``support`` polygon and the gaze ray to ``landmark``."""
+        q = np.asarray(q, dtype=float)
+        self.bag.write_raw(TF_TOPIC, tf_message(stamp_ns, self.tree.dynamic(q)), stamp_ns)
+        if stamp_ns >= self._next_markers:
+            self._next_markers = stamp_ns + self.period
+            head = None
+            if landmark is not None:  # the gaze ray starts at the head frame
+                pin.framesForwardKinematics(self.nao.model, self._data, q)
+                head = self._data.oMf[self._head].translation.copy()
+            msg = sample_markers(stamp_ns, points, support, head, landmark)
+            self.bag.write(MARKERS.name, msg, stamp_ns)
+
+    def measured_base(self, stamp_ns: int, base) -> None:
+        """The measured base pose (x, y, z, qx, qy, qz, qw) as frame ``base_measured``."""
+        t = base_transform(np.asarray(base, dtype=float)[:7], child=MEASURED_BASE)
+        self.bag.write_raw(TF_TOPIC, tf_message(stamp_ns, [t]), stamp_ns)
