@@ -25,6 +25,7 @@ on the real robot. ``contact_zmp`` gives the true centre of pressure for compari
 from __future__ import annotations
 
 import itertools
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +36,7 @@ from wpg_core.zmp_estimation import zmp_from_fsr
 from wpg_core.zmp_reference import convex_hull, signed_distance_to_polygon
 
 from .config import PhysicsParams, load_physics_params
+from .disturbance import Disturbance, DisturbanceRng, load_disturbance
 from .mjcf import FSR_NAMES, SOLE_FRAME, SOLE_GEOM, build_mjcf
 
 SIDES = ("right", "left")
@@ -99,7 +101,11 @@ class NaoSim:
     """The MuJoCo simulation of the seed's NAO (see the module docstring)."""
 
     def __init__(
-        self, nao: NaoModel | None = None, physics: PhysicsParams | str | None = None, landmark=None
+        self,
+        nao: NaoModel | None = None,
+        physics: PhysicsParams | str | None = None,
+        landmark=None,
+        disturbance: Disturbance | str | None = None,
     ):
         import mujoco
 
@@ -139,6 +145,30 @@ class NaoSim:
         )
         self._last_setpoint = np.zeros(len(JOINT_NAMES))
         self._last_targets: np.ndarray | None = None
+        self.disturbance = (
+            disturbance if isinstance(disturbance, Disturbance) else load_disturbance(disturbance)
+        )
+        self._apply_disturbance_to_model()
+        self.time_origin = 0.0  # walk time 0 of the pushes (reset; replay: after settling)
+        self._pending: deque[np.ndarray] = deque()
+
+    def _apply_disturbance_to_model(self) -> None:
+        """Gravity (slope), friction and servo softness of :attr:`disturbance` on the model."""
+        d, m = self.disturbance, self.model
+        self._slope_R = d.slope_rotation()
+        m.opt.gravity[:] = d.gravity(self.nao.gravity)
+        if d.friction is not None:
+            for g in (self.floor_geom, *self.sole_geom.values()):
+                m.geom_friction[g, 0] = d.friction
+        if d.kp_scale != 1.0:
+            s = d.kp_scale
+            for j, a in zip(JOINT_NAMES, self.act):
+                kp, kv = self.physics.servos[j].kp * s, self.physics.servos[j].kv * np.sqrt(s)
+                m.actuator_gainprm[a, 0] = kp
+                m.actuator_biasprm[a, 1] = -kp
+                m.actuator_biasprm[a, 2] = -kv
+            self._kv_over_kp = self._kv_over_kp / np.sqrt(s)
+        self._noise = DisturbanceRng(d)
 
     # -- configuration ----------------------------------------------------------------------
     def qpos_from_pin(self, q_pin) -> np.ndarray:
@@ -177,8 +207,25 @@ class NaoSim:
         self.data.ctrl[self.act] = np.asarray(q_pin)[7:]
         self._last_setpoint = np.array(np.asarray(q_pin)[7:])
         self._last_targets = None
+        self._pending = deque(
+            np.array(np.asarray(q_pin)[7:]) for _ in range(self.disturbance.latency_ticks)
+        )
+        self._noise = DisturbanceRng(self.disturbance)
+        self.time_origin = 0.0
+        self.data.xfrc_applied[:] = 0.0
         mj.mj_forward(self.model, self.data)
-        return self.state()
+        return self._sensed(self.state())
+
+    def _sensed(self, st: SimState) -> SimState:
+        """``st`` with the disturbance's sensor noise (one draw per tick)."""
+        d = self.disturbance
+        if d.fsr_noise == 0.0 and d.imu_noise == 0.0 and d.imu_bias == 0.0:
+            return st
+        st.fsr = self._noise.fsr(st.fsr)
+        st.imu_orientation, st.gyro, st.accelerometer = self._noise.imu(
+            st.imu_orientation, st.gyro, st.accelerometer, self.nao.gravity
+        )
+        return st
 
     def step(self, joint_targets, dt: float = 0.01) -> SimState:
         """Send the position targets (22,) for ``dt``: round(dt / timestep) physics steps.
@@ -192,7 +239,12 @@ class NaoSim:
         targets = np.asarray(joint_targets, dtype=float)
         if targets.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(targets)):
             raise ValueError(f"joint targets must be {len(JOINT_NAMES)} finite angles")
+        if self.disturbance.latency_ticks:  # the servos get the command of N ticks ago
+            self._pending.append(targets.copy())
+            targets = self._pending.popleft()
         n = max(1, int(round(dt / self.model.opt.timestep)))
+        pushes = self.disturbance.pushes
+        xfrc = self.data.xfrc_applied
         # Velocity feed-forward: MuJoCo's servo is kp (u - q) - kv q̇; with u = q* + (kv/kp) q̇*
         # it is kp (q* - q) + kv (q̇* - q̇), a PD on the tracking error (no kv/kp lag).
         ff = np.zeros_like(targets)
@@ -207,6 +259,10 @@ class NaoSim:
             else:
                 setpoint = targets
             self.data.ctrl[self.act] = setpoint + ff
+            if pushes:
+                xfrc[self.base_body, :3] = self.disturbance.push_force(
+                    float(self.data.time) - self.time_origin
+                )
             self._mj.mj_step(self.model, self.data)
             sums, c = self._contact_sums()
             for side in SIDES:
@@ -219,7 +275,9 @@ class NaoSim:
             "cop": cop / n,
             "time": float(self.data.time),
         }
-        return self.state()
+        if pushes:
+            xfrc[self.base_body, :3] = 0.0
+        return self._sensed(self.state())
 
     @property
     def time(self) -> float:
@@ -351,10 +409,19 @@ class NaoSim:
             fsr=fsr,
             gyro=np.array(d.sensordata[self._sensor["imu_gyro"]]),
             accelerometer=np.array(d.sensordata[self._sensor["imu_accel"]]),
-            imu_orientation=wxyz_to_xyzw(d.sensordata[self._sensor["imu_quat"]]),
+            imu_orientation=self._imu_attitude(d.sensordata[self._sensor["imu_quat"]]),
             contacts={s: wrenches[s][0] > thr for s in SIDES},
             foot_load={s: wrenches[s][0] for s in SIDES},
         )
+
+    def _imu_attitude(self, quat_wxyz) -> np.ndarray:
+        """The IMU's orientation [x y z w] against gravity (world's when the floor is level)."""
+        q = wxyz_to_xyzw(quat_wxyz)
+        if self.disturbance.slope_deg == 0.0:
+            return q
+        R = self._slope_R.T @ pin.Quaternion(q[3], *q[:3]).toRotationMatrix()
+        p = pin.Quaternion(R)
+        return np.array([p.x, p.y, p.z, p.w])
 
     def measured_zmp(self, fsr=None) -> tuple[np.ndarray, float]:
         """ZMP (2,) from the 8 FSRs (eqs. 2.112-2.115) at the true sole poses and the total
@@ -443,8 +510,14 @@ def replay(
     physics: PhysicsParams | str | None = None,
     hold: float = 1.0,
     progress=None,
+    stabilizer=None,
 ) -> SimRun:
     """Play ``result.final.q`` (a :class:`wpg_core.pattern.WalkResult`) in MuJoCo.
+
+    ``stabilizer`` (a :class:`wpg_core.stabilizer.Stabilizer`): closed loop, every tick's
+    command is the stabilizer's correction of the feed-forward sample from the state measured
+    at the end of the previous tick (the plan's configuration, ZMP_pc, support and phase of
+    that time are its reference); None: the feed-forward replay (open loop).
 
     The robot starts at the plan's first configuration, holds it for ``settle_time``, then gets
     joint sample k as the position target for the 10 ms that end at sample k's time (the
@@ -455,6 +528,14 @@ def replay(
     qs = np.asarray(result.final.q)
     times = np.asarray(result.times)
     T = float(result.timeline.sample_time)
+    reference = None
+    if stabilizer is not None:
+        reference = {
+            "q": qs,
+            "zmp": np.asarray(result.zmp_pc),
+            "support": np.asarray(result.support),
+            "phase": np.asarray(result.phase),
+        }
     return replay_joints(
         qs[0],
         qs[:, 7:],
@@ -465,6 +546,8 @@ def replay(
         hold=hold,
         landmark=result.landmark,
         progress=progress,
+        stabilizer=stabilizer,
+        reference=reference,
     )
 
 
@@ -478,25 +561,68 @@ def replay_joints(
     hold: float = 1.0,
     landmark=None,
     progress=None,
+    stabilizer=None,
+    reference=None,
 ) -> SimRun:
-    """:func:`replay` from a start configuration (29,) and joint targets (K, 22)."""
+    """:func:`replay` from a start configuration (29,) and joint targets (K, 22).
+
+    ``stabilizer`` needs ``reference``: {"q": (K, 29), "zmp": (K, 2), "support": (K,),
+    "phase": (K,)} of the plan. ``extras`` of the run: ``commands`` (N, 22) sent, ``imu``
+    (N, 10) [x y z w, gyro, accelerometer] as measured, and with a stabilizer its outputs
+    (``stab_*``)."""
     sim = sim if sim is not None else NaoSim(physics=physics, landmark=landmark)
     targets = np.asarray(joint_targets, dtype=float)
     K = len(targets)
     times = np.arange(K) * sample_time if times is None else np.asarray(times, dtype=float)
     n_hold = int(round(hold / sample_time))
-    sim.reset(q_start)
+    st = sim.reset(q_start)
     for _ in range(int(round(sim.physics.settle_time / sample_time))):
-        sim.step(targets[0], sample_time)
+        st = sim.step(targets[0], sample_time)
+    sim.time_origin = sim.time  # the pushes' walk time 0
+    if stabilizer is not None:
+        from wpg_core.stabilizer import Measurement, Reference
+
+        if reference is None:
+            raise ValueError("a closed-loop replay needs the plan's reference")
+        stabilizer.reset()
+        stabilizer.last_command = targets[0].copy()
     N = K + n_hold
     rows: dict[str, list] = {
-        k: [] for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je")
+        k: []
+        for k in ("qpos", "q", "h", "tilt", "zm", "zc", "fsr", "ct", "mm", "mc", "je", "cmd", "imu")
+    }
+    stab_rows: dict[str, list] = {
+        k: []
+        for k in ("status", "zmp_cmd", "zmp_meas", "dcm", "dcm_ref", "base", "ankle", "clamped")
     }
     fell, fell_time = False, None
     step = max(1, N // 50)
     for k in range(N):
         target = targets[min(k, K - 1)]
+        if stabilizer is not None:
+            j = min(max(k - 1, 0), K - 1)  # the plan at the measurement's time
+            out = stabilizer.step(
+                Measurement(st.joints, st.fsr, st.imu_orientation, st.gyro),
+                Reference(
+                    q=reference["q"][j],
+                    zmp=reference["zmp"][j],
+                    support=str(reference["support"][j]),
+                    phase=str(reference["phase"][j]),
+                    command=target,
+                ),
+            )
+            target = out.command
+            stab_rows["status"].append(out.status)
+            stab_rows["zmp_cmd"].append(out.zmp_command)
+            stab_rows["zmp_meas"].append(out.zmp_measured)
+            stab_rows["dcm"].append(out.dcm)
+            stab_rows["dcm_ref"].append(out.dcm_reference)
+            stab_rows["base"].append(out.base)
+            stab_rows["ankle"].append(out.ankle)
+            stab_rows["clamped"].append(out.clamped)
+        rows["cmd"].append(np.array(target))
         st = sim.step(target, sample_time)
+        rows["imu"].append(np.concatenate([st.imu_orientation, st.gyro, st.accelerometer]))
         zm, _ = sim.measured_zmp(st.fsr)
         zc = sim.contact_zmp()
         poly = sim.support_polygon(st.contacts)
@@ -527,6 +653,10 @@ def replay_joints(
     n = len(rows["h"])
     all_times = times[0] + np.arange(n) * sample_time
     all_times[: min(n, K)] = times[: min(n, K)]
+    extras: dict = {"commands": np.array(rows["cmd"]), "imu": np.array(rows["imu"])}
+    if stabilizer is not None:
+        for key, values in stab_rows.items():
+            extras[f"stab_{key}"] = np.array(values)
     return SimRun(
         times=all_times,
         n_plan=min(n, K),
@@ -544,4 +674,5 @@ def replay_joints(
         fell=fell,
         fell_time=fell_time,
         landmark=None if landmark is None else np.asarray(landmark, dtype=float),
+        extras=extras,
     )

@@ -1,0 +1,21 @@
+# The balance stabilizer of `wpg simulate --closed-loop` (wpg_core.stabilizer; its module
+# docstring has the equations). SI units: m, s, rad. Read by wpg_core.config.from_dict
+# (wpg_core.stabilizer.load_stabilizer_params): unknown keys are refused.
+
+enabled: true                 # false: the commands are the feed-forward pattern's, bit for bit
+dcm_gain: 2.0                 # k_dcm in p_cmd = p_ref + k_dcm (xi - xi_ref); must be > 1
+                              # (BaselineWalkingController dcmGainP = 2)
+velocity_filter: 0.03         # s, low-pass time constant of the CoM-error rate
+cop_admittance: [8.0, 8.0]    # rad/s per m: ankle pitch from the x CoP error, roll from y
+leak: 0.2                     # s, the ankle offsets' return to zero while in contact
+swing_leak: 0.05              # s, ... and while the foot is in the air
+gyro_gain: [0.01, 0.01]       # rad per rad/s: ankle pitch from the pitch rate, roll from roll rate
+                              # (of the gyro against the plan's own base rate)
+gyro_filter: 0.02             # s, gyro low-pass time constant
+max_dcm_error: 0.05           # m, |xi - xi_ref| clamp
+max_zmp_offset: 0.04          # m, |p_cmd - p_ref| clamp
+max_ankle_offset: [0.15, 0.10] # rad, each foot's total (pitch, roll) correction clamp
+min_load: 5.0                 # N, total FSR load below which the FSR ZMP is not used
+contact_load: 3.0             # N, a foot with less FSR load is not damped (in the air)
+double_support_damping: false # CoP damping in double support too
+z_c: null                     # m, LIPM height; null: the plan's CoM height over the support sole
