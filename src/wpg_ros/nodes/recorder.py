@@ -29,6 +29,7 @@ from wpg_msgs_py.qos import deep
 from wpg_msgs_py.topics import BY_NAME, CLOCK_TOPIC, TOPICS, Topic
 from wpg_msgs_py.topics import topic as lookup
 from wpg_ros.recording.mcap_io import McapRosWriter
+from wpg_ros.recording.visual import FEEDS, LiveVisual
 from wpg_ros.runtime.node_base import run_node
 
 DEFAULT_TOPICS = tuple(t for t in TOPICS if t is not CLOCK_TOPIC)
@@ -42,13 +43,22 @@ class Recorder(Node):
         out: str,
         topics: Iterable[Topic | str] = DEFAULT_TOPICS,
         node_name: str = "wpg_recorder",
+        visual: bool = False,
         **kwargs,
     ):
         super().__init__(node_name, **kwargs)
         self.topics = [t if isinstance(t, Topic) else lookup(t) for t in topics]
         self.writer = McapRosWriter(out)
         self.counts = {t.name: 0 for t in self.topics}
+        self.visual: LiveVisual | None = None
         try:
+            if visual:  # the robot, its frames and markers, from what is recorded
+                from wpg_core.config import load_pattern_params
+                from wpg_core.model import NaoModel
+                from wpg_msgs_py.pipeline import period_ns
+
+                t_ns = period_ns(load_pattern_params())
+                self.visual = LiveVisual(self.writer, NaoModel(), t_ns)
             for t in self.topics:
                 self.writer.add_topic(t.name, t.type, t.qos)
                 self.create_subscription(
@@ -64,6 +74,8 @@ class Recorder(Node):
             stamp = self.get_clock().now().nanoseconds
             self.writer.write_raw(name, data, max(stamp, 0))
             self.counts[name] += 1
+            if self.visual is not None and name in FEEDS:
+                self.visual.feed(name, data, max(stamp, 0))
 
         return on_message
 
@@ -93,9 +105,15 @@ def main(args: list[str] | None = None) -> int:
         help=f"topics (default: all contract topics but /clock); known: "
         f"{' '.join(sorted(BY_NAME))}",
     )
+    parser.add_argument(
+        "--visual",
+        action="store_true",
+        help="also write /robot_description, /tf_static, /tf and the markers (from the "
+        "recorded joints, base poses, plan and points) for Foxglove and RViz",
+    )
     opts = parser.parse_args(remove_ros_args(argv)[1:])
     topics = DEFAULT_TOPICS if opts.topics is None else [lookup(t) for t in opts.topics]
-    return run_node(lambda: Recorder(opts.out, topics), argv)
+    return run_node(lambda: Recorder(opts.out, topics, visual=opts.visual), argv)
 
 
 if __name__ == "__main__":

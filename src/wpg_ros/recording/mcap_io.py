@@ -592,13 +592,17 @@ def read_messages(
 ) -> Iterator[tuple[str, int, object]]:
     """Yield ``(topic, log_time_ns, message)`` in log-time order, messages as rclpy objects.
 
-    The type of each channel comes from its schema name (``pkg/msg/Type``).
+    The type of each channel comes from its schema name (``pkg/msg/Type``). Without ``topics``,
+    the channels of a type with no Python class here (``/tf``: tf2_msgs has no wheel; read
+    those with :mod:`wpg_msgs_py.tf` or ``rosbags``) are passed over.
     """
     wanted = None if topics is None else list(topics)
-    classes: dict[int, type] = {}
+    classes: dict[int, type | None] = {}
     with open(path, "rb") as f:
         reader = make_reader(f)
         for schema, channel, message in reader.iter_messages(topics=wanted, log_time_order=True):
+            if channel.id in classes and classes[channel.id] is None:
+                continue  # no Python class (passed over, see above)
             cls = classes.get(channel.id)
             if cls is None:
                 if schema is None:
@@ -607,7 +611,13 @@ def read_messages(
                     raise McapError(
                         f"{path}: channel {channel.topic} is {channel.message_encoding!r}, not cdr"
                     )
-                cls = classes[channel.id] = schemas.msg_class(schema.name)
+                try:
+                    cls = classes[channel.id] = schemas.msg_class(schema.name)
+                except schemas.SchemaError:
+                    if wanted is not None:
+                        raise
+                    classes[channel.id] = None
+                    continue
             yield channel.topic, message.log_time, deserialize_message(message.data, cls)
 
 

@@ -18,10 +18,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from wpg_core.config import load_pattern_params
 from wpg_core.model import NaoModel
 from wpg_core.tf_tree import NaoTfTree, base_transform
 from wpg_core.urdf import nao_urdf
+from wpg_core.zmp_reference import build_timeline, support_polygon
+from wpg_msgs_py import cdr
+from wpg_msgs_py.convert import joint_positions
 from wpg_msgs_py.markers import plan_markers, sample_markers
+from wpg_msgs_py.pipeline import base_from_msg, plan_from_footsteps, sample_index
 from wpg_msgs_py.tf import TF_QOS, TF_STATIC_QOS, TF_STATIC_TOPIC, TF_TOPIC, TF_TYPE, tf_message
 from wpg_msgs_py.topics import MARKERS, PLAN_MARKERS, ROBOT_DESCRIPTION
 from wpg_ros.recording.mcap_io import McapRosWriter
@@ -84,3 +89,80 @@ class VisualRecording:
         """The measured base pose (x, y, z, qx, qy, qz, qw) as frame ``base_measured``."""
         t = base_transform(np.asarray(base, dtype=float)[:7], child=MEASURED_BASE)
         self.bag.write_raw(TF_TOPIC, tf_message(stamp_ns, [t]), stamp_ns)
+
+
+#: marker namespace of each recorded point topic
+POINT_TOPICS = {
+    "/wpg/zmp/reference": "zmp/reference",
+    "/wpg/zmp/preview": "zmp/preview",
+    "/wpg/zmp/real": "zmp/real",
+    "/wpg/zmp/measured": "zmp/measured",
+    "/wpg/com/reference": "com/reference",
+    "/wpg/com/corrected": "com/corrected",
+}
+#: what the recorder listens to for the viewer topics
+FEEDS = (
+    "/joint_commands",
+    "/wpg/base_pose",
+    "/wpg/base_pose/measured",
+    "/wpg/footsteps",
+    "/landmark",
+    *POINT_TOPICS,
+)
+
+
+class LiveVisual:
+    """:class:`VisualRecording` of a live run, fed the CDR bytes the recorder takes
+    (``feed(topic, data, log_ns)``): /tf when the joint command and the base pose of a sample
+    are both in, the plan's markers for each /wpg/footsteps, the points as they come."""
+
+    def __init__(self, bag: McapRosWriter, nao: NaoModel, t_ns: int):
+        self.visual = VisualRecording(bag, nao)
+        self.visual.start(0)
+        self.nao, self.t_ns = nao, t_ns
+        self._joints: dict[int, np.ndarray] = {}
+        self._base: dict[int, np.ndarray] = {}
+        self.points: dict[str, np.ndarray] = {}
+        self.landmark: np.ndarray | None = None
+        self.timeline = None
+        self.plan_start = 0
+
+    def feed(self, topic: str, data: bytes, log_ns: int) -> None:
+        try:
+            self._feed(topic, data, log_ns)
+        except (ValueError, KeyError):  # a bad message: the recording keeps it, no marker
+            pass
+
+    def _feed(self, topic: str, data: bytes, log_ns: int) -> None:
+        if topic in POINT_TOPICS:
+            self.points[POINT_TOPICS[topic]] = cdr.point_stamped_from(data)[2]
+        elif topic == "/landmark":
+            self.landmark = cdr.point_stamped_from(data)[2]
+        elif topic == "/wpg/footsteps":
+            plan = plan_from_footsteps(data)
+            self.plan_start = sample_index(cdr.header_of(data)[0], self.t_ns)
+            p = load_pattern_params()
+            self.timeline = build_timeline(plan, p.timing, p.sample_time)
+            self.visual.plan([*plan.initial.values(), *plan.steps], log_ns, self.landmark)
+        elif topic == "/wpg/base_pose/measured":
+            stamp = cdr.header_of(data)[0]
+            self.visual.measured_base(stamp, base_from_msg(data))
+        elif topic in ("/joint_commands", "/wpg/base_pose"):
+            stamp = cdr.header_of(data)[0]
+            k = sample_index(stamp, self.t_ns)
+            if topic == "/joint_commands":
+                self._joints[k] = joint_positions(data)
+            else:
+                self._base[k] = base_from_msg(data)
+            if k in self._joints and k in self._base:
+                q = np.concatenate([self._base.pop(k), self._joints.pop(k)])
+                for old in [j for j in self._joints if j < k]:
+                    del self._joints[old]
+                for old in [j for j in self._base if j < k]:
+                    del self._base[old]
+                self.visual.sample(stamp, q, self.points, self._support(k), self.landmark)
+
+    def _support(self, k: int):
+        if self.timeline is None or not 0 <= k - self.plan_start < self.timeline.n_samples:
+            return None
+        return support_polygon(self.timeline, k - self.plan_start, self.nao)

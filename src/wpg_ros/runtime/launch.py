@@ -392,7 +392,7 @@ def run_suite(
             recorder = procs.start_node(
                 "wpg_ros.nodes.recorder",
                 name="wpg_recorder",
-                args=["--out", str(mcap_path), "--topics", *topics],
+                args=["--out", str(mcap_path), "--visual", "--topics", *topics],
                 params={"use_sim_time": True},
             )
             ctx = Context()
