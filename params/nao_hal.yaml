@@ -5,6 +5,9 @@ nao_hal:
     period: 0.01             # T (s): one tick; simulated time advances by T per tick
     watchdog_periods: 3      # no command for this many periods -> hold the last safe posture, WARN
     backend: kinematic       # kinematic (perfect tracking) | mujoco (physics, params/physics.yaml)
+                             # | lola (a NAO V6 or `wpg lola-sim` over LoLA's socket: its 12 ms
+                             # clock drives the node, whatever `mode` says)
+    lola_socket: /tmp/robocup  # backend lola: LoLA's unix socket (retried until LoLA is up)
     mode: lockstep           # lockstep: tick k+1 waits for the command of tick k (or the watchdog)
                              # realtime: a wall-clock timer ticks every period
     publish_clock: true      # publish /clock (simulated time k*T, starting at 0)
@@ -24,7 +27,8 @@ descriptors:
   ros__parameters:
     period: {description: "T (s): one tick; simulated time advances by T per tick", range: [1.0e-4, 1.0]}
     watchdog_periods: {description: "no command for this many periods: hold the last safe posture, WARN", range: [1, 100000]}
-    backend: {description: "what executes the commands", choices: [kinematic, mujoco]}
+    backend: {description: "what executes the commands", choices: [kinematic, mujoco, lola]}
+    lola_socket: {description: "backend lola: path of LoLA's unix stream socket (retried until LoLA is up)"}
     mode: {description: "lockstep: tick k+1 waits for the command of tick k; realtime: a wall-clock timer", choices: [lockstep, realtime]}
     publish_clock: {description: "publish /clock (simulated time k T, starting at 0)"}
     model_params: {description: "NAO model YAML (limits); '' = params/nao.yaml"}

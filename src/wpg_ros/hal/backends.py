@@ -6,8 +6,10 @@
   are the commanded ones; no base measurement.
 * ``mujoco`` (:class:`MujocoBackend`): the seed's NAO in MuJoCo (``wpg_core.physics``): each
   command is the servo target for one period of 1 ms physics steps; it measures the joints, the
-  8 FSRs, the torso IMU and the true base pose (:meth:`HalBackend.sensors`). A real-robot
-  backend (e.g. LoLA over its unix socket) fits the same interface.
+  8 FSRs, the torso IMU and the true base pose (:meth:`HalBackend.sensors`).
+* ``lola`` (:class:`wpg_ros.hal.lola.LolaBackend`): a real NAO V6 (or ``wpg lola-sim``) over
+  LoLA's unix socket (parameter ``lola_socket``). Its 12 ms clock drives nao_hal
+  (``drives_clock``): it answers every LoLA cycle itself and hands the cycles to the node.
 
 A backend works in the contract's joint order (``wpg_core.model.JOINT_NAMES``), radians.
 """
@@ -15,7 +17,9 @@ A backend works in the contract's joint order (``wpg_core.model.JOINT_NAMES``), 
 from __future__ import annotations
 
 import abc
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -154,11 +158,27 @@ class MujocoBackend(HalBackend):
         )
 
 
-BACKENDS: dict[str, type[HalBackend]] = {"kinematic": KinematicBackend, "mujoco": MujocoBackend}
+#: name -> factory. ``lola`` is registered by :mod:`wpg_ros.hal.lola` when it is imported
+#: (nao_hal imports it; it imports this module, so this one cannot import it back).
+BACKENDS: dict[str, Callable[..., HalBackend]] = {
+    "kinematic": KinematicBackend,
+    "mujoco": MujocoBackend,
+}
+
+
+def backend_kwargs(name: str, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The arguments nao_hal's parameters give backend ``name`` (``lola``: ``lola_socket``,
+    ``period``; the others take none)."""
+    if name == "lola":
+        return {
+            "socket_path": str(params.get("lola_socket") or "/tmp/robocup"),
+            "period": float(params.get("period", 0.01)),
+        }
+    return {}
 
 
 def make_backend(name: str, **kwargs) -> HalBackend:
-    """Build the backend called ``name`` (``kinematic`` | ``mujoco``)."""
+    """Build the backend called ``name`` (``kinematic`` | ``mujoco`` | ``lola``)."""
     try:
         cls = BACKENDS[name]
     except KeyError:

@@ -27,6 +27,15 @@ Modes (parameter ``mode``):
   has not arrived counts as a missed deadline (``missed_deadlines`` in ``/diagnostics``;
   bench/ros.py).
 
+* ``backend:=lola`` (a NAO V6, or ``wpg lola-sim``, over LoLA's socket ``lola_socket``):
+  LoLA's 12 ms clock drives the node whatever ``mode`` says. The backend answers every LoLA
+  cycle in its own thread with the 10 ms command stream resampled at the cycle's time
+  (:mod:`wpg_ros.hal.lola`); the node publishes a tick at every 10 ms boundary the LoLA clock
+  crosses, and feeds each valid command, through the filter above, to the backend as the sample
+  of its stamp. A cycle whose samples have not arrived repeats the last safe set-point and
+  counts as a missed deadline. Battery, joint temperatures and the backend's safety state (V6
+  limits, stiffness, fall detector) are ``/diagnostics`` values.
+
 Run: ``python -m wpg_ros.hal.nao_hal --ros-args --params-file params/nao_hal.yaml
 -p mode:=realtime``
 """
@@ -54,7 +63,8 @@ from wpg_msgs_py.topics import (
     JOINT_COMMANDS,
     JOINT_STATES,
 )
-from wpg_ros.hal.backends import make_backend
+from wpg_ros.hal.backends import backend_kwargs, make_backend
+from wpg_ros.hal.lola import CYCLE, LOLA_JOINTS, from_lola  # (and registers backend 'lola')
 from wpg_ros.hal.safety import FilterResult, SafetyFilter
 from wpg_ros.hal.sensors import SensorPublisher
 from wpg_ros.runtime.node_base import WpgNode
@@ -87,7 +97,10 @@ class NaoHal(WpgNode):
         if q0.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q0)):
             raise ParameterError(f"initial_posture must be {len(JOINT_NAMES)} finite angles (rad)")
         self.filter = SafetyFilter(model.lower, model.upper, model.velocity_limit, q0)
-        self.backend = make_backend(str(p["backend"]))
+        name = str(p["backend"])
+        self.backend = make_backend(name, **backend_kwargs(name, p))
+        # a backend with a clock of its own (LoLA) ticks the node; the others are ticked
+        self.clocked = bool(getattr(self.backend, "drives_clock", False))
         self.measured = self.backend.reset(self.filter.last_sent)
         self.velocity = np.zeros_like(self.measured)
 
@@ -130,9 +143,19 @@ class NaoHal(WpgNode):
             event_callbacks=SubscriptionEventCallbacks(matched=self._on_matched),
         )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.diagnostics.values.update(mode=self.mode, backend=self.backend.name)
+        if self.clocked:
+            self._streamed = -1  # newest command sample given to the backend
+            self._next_tick = 0  # the next 10 ms boundary to publish
+            self._last_cycle: tuple[int, np.ndarray] | None = None  # (t us, joints)
+            self._cycle_reports = 0
+            self.timer = self.create_timer(0.5, self._on_clocked_timer, clock=steady)
+            self._wake = self.create_guard_condition(self._on_backend_cycles)
+            self.diagnostics.update("OK", f"waiting for LoLA at {p.get('lola_socket', '')}")
+            self.backend.start(self._wake.trigger)
+            return
         cb = self._on_realtime_timer if self.mode == "realtime" else self._on_watchdog_timer
         self.timer = self.create_timer(self.period, cb, clock=steady)
-        self.diagnostics.values.update(mode=self.mode, backend=self.backend.name)
         self.diagnostics.update("OK", "started, waiting for /joint_commands")
         self._publish_state()
         self._last_tick_wall = self._wall()  # the watchdog counts from the first state
@@ -187,7 +210,9 @@ class NaoHal(WpgNode):
             self.counters["rejected_commands"] += 1
             self._error = f"refused /joint_commands: {exc}; holding the last safe command"
             target, k = None, None
-        if self.mode == "lockstep":
+        if self.clocked:
+            self._stream(target, k)
+        elif self.mode == "lockstep":
             self._target = target
             self._step(target, watchdog=False)
         elif target is not None and self.publish_clock and k > self.tick:
@@ -195,6 +220,119 @@ class NaoHal(WpgNode):
         else:
             self._target = target  # for this tick (or unstamped): the next tick applies it;
             # None after a refused command: hold
+
+    # ------------------------------------------------------------------ a clocked backend (LoLA)
+    def _stream(self, target: np.ndarray | None, k: int | None) -> None:
+        """A command for the backend's stream: sample k through the filter (one period)."""
+        if target is None or k is None or k <= self._streamed:
+            return  # refused (held by the stream), or a stale / repeated sample
+        result = self.filter.step(target, self.period)
+        if result.clamped:
+            self.counters["clamped_commands"] += 1
+        if result.rate_limited:
+            self.counters["rate_limited_ticks"] += 1
+        self._last_filter = result
+        self.backend.command(k, result.sent)
+        self._streamed = k
+
+    def _on_backend_cycles(self) -> None:
+        """Answered LoLA cycles: a tick at every 10 ms boundary their clock crossed."""
+        cycle_us, period_us = round(CYCLE * 1e6), self.period_ns // 1000
+        published = False
+        for c in self.backend.cycles():
+            t_us = c.n * cycle_us
+            q = self._from_backend(c)
+            prev = self._last_cycle
+            if prev is not None and t_us <= prev[0]:
+                prev = None
+            if prev is not None:
+                self.velocity = (q - prev[1]) / ((t_us - prev[0]) * 1e-6)
+            sensors = self.backend.sensors_of(c.frame)
+            while self._next_tick * period_us <= t_us:  # every 10 ms boundary crossed
+                tick_us = self._next_tick * period_us
+                if prev is not None and tick_us > prev[0]:
+                    self.measured = prev[1] + (tick_us - prev[0]) / (t_us - prev[0]) * (q - prev[1])
+                else:
+                    self.measured = q
+                self.tick = self._next_tick
+                self._publish_tick(sensors)
+                published = True
+                self._next_tick += 1
+            self._last_cycle = (t_us, q)
+        if published or not self.backend.connected:
+            self._report_clocked()
+
+    def _from_backend(self, c) -> np.ndarray:
+        return from_lola(c.frame.position)
+
+    def _publish_tick(self, sensors) -> None:
+        t_ns = self.sim_time_ns
+        if self.pub_clock is not None:
+            self.pub_clock.publish(cdr.clock(t_ns))
+        self.pub_states.publish(joint_state_cdr(self.measured, t_ns, velocities=self.velocity))
+        self.pub_sensors.publish(sensors, time_from_ns(t_ns))
+
+    def _on_clocked_timer(self) -> None:
+        if self._names_pending:
+            self._check_commander()
+        if not self.backend.connected:
+            self._report_clocked()
+
+    def _report_clocked(self) -> None:
+        b = self.backend
+        self.counters["missed_deadlines"] = b.counters["late_cycles"]
+        self._cycle_reports += 1
+        values = dict(
+            self.counters,
+            **b.counters,
+            **b.safety.values(),
+            tick=self.tick,
+            sim_time=f"{self.sim_time_ns * 1e-9:.3f}",
+            last_missed_tick=b.last_late_cycle,
+            lola_socket=b.socket_path,
+            lola_connected=b.connected,
+        )
+        latest = b._latest
+        if latest is not None and self._cycle_reports % 10 == 1:
+            f = latest.frame
+            values.update(
+                battery_charge=f"{f.battery[0]:.3f}",
+                battery_status=f"{f.battery[1]:g}",
+                battery_current=f"{f.battery[2]:.3f}",
+                battery_temperature=f"{f.battery[3]:.1f}",
+            )
+            values.update(
+                {f"temperature.{n}": f"{t:.1f}" for n, t in zip(LOLA_JOINTS, f.temperature)}
+            )
+        level, message = b.safety.level_and_message()
+        if self._error is not None:
+            level, message = "ERROR", self._error
+        elif not b.connected and b.counters["connections"] > 0:
+            level, message = "ERROR", b.last_error or "LoLA connection lost"
+        elif not b.connected:
+            level, message = "OK", b.last_error or f"waiting for LoLA at {b.socket_path}"
+        elif level != "OK":
+            pass
+        elif b.late_streak >= self.watchdog_periods and self._streamed >= 0:
+            level, message = (
+                "WARN",
+                f"watchdog: no /joint_commands for {b.late_streak} LoLA cycles, "
+                "holding the last safe set-point",
+            )
+        elif self._streamed >= 0 and getattr(self, "_last_filter", None) is not None:
+            r = self._last_filter
+            if r.clamped:
+                level, message = "WARN", "command clamped to joint limits: " + ", ".join(r.clamped)
+            elif r.rate_limited:
+                level, message = (
+                    "WARN",
+                    "command rate-limited by velocity limits: " + ", ".join(r.rate_limited),
+                )
+            else:
+                message = "tracking /joint_commands (LoLA)"
+        else:
+            message = "LoLA connected, holding the initial posture, waiting for /joint_commands"
+        self.diagnostics.update(level, message, **values)
 
     def _on_watchdog_timer(self) -> None:
         if self._names_pending:
@@ -251,6 +389,9 @@ class NaoHal(WpgNode):
         self.pub_sensors.publish(self.backend.sensors(), stamp)
 
     def _report(self, result: FilterResult, watchdog: bool) -> None:
+        if self.clocked:
+            self._report_clocked()
+            return
         values = dict(
             self.counters,
             tick=self.tick,
