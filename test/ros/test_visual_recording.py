@@ -3,7 +3,6 @@ markers of a `wpg generate` bag decode with rosbags (an independent reader), the
 sampled times equals nao_model()'s forward kinematics of the recorded joints, and the footstep
 markers are the plan's soles."""
 
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -80,3 +79,17 @@ def test_sample_markers_at_10_hz_with_the_zmp_points(bag):
     assert np.all(np.diff(stamps) == 100_000_000)
     namespaces = {m.ns for _, msg in samples for m in msg.markers}
     assert {"zmp/reference", "zmp/preview", "zmp/real", "com/corrected", "gaze"} <= namespaces
+
+
+def test_wpg_urdf_prints_the_model_pinocchio_reads(nao):
+    import subprocess
+
+    from wpg_testing import ROOT
+
+    out = subprocess.run(
+        [str(ROOT / ".venv/bin/wpg"), "urdf"], capture_output=True, text=True, timeout=60
+    )
+    assert out.returncode == 0, out.stderr
+    model = pin.buildModelFromXML(out.stdout, pin.JointModelFreeFlyer())
+    assert model.nq == nao.model.nq
+    assert sum(i.mass for i in model.inertias) == pytest.approx(nao.total_mass, abs=1e-12)
