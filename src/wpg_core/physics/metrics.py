@@ -1,6 +1,10 @@
 """Figures of merit of a walk played in physics (``sim.json`` of ``wpg simulate``).
 
-- ``fell``: base below ``fall.base_height`` or torso tilt above ``fall.tilt_deg`` (physics.yaml).
+- ``fell`` (also at the top of ``sim.json``): base below ``fall.base_height`` or torso tilt
+  above ``fall.tilt_deg`` (physics.yaml).
+- ``final_error_m``, ``final_error_deg`` (also at the top of ``sim.json``): the measured
+  mid-stance pose at the end (after the hold) against the plan's goal, the mid-stance pose of
+  the plan's last sample: distance (m) and |yaw difference| (deg).
 - ``final_pose_error``: where the robot stands after the walk and the final hold vs the plan's
   end: the mid-stance frame (contract: midway between the soles, mean yaw) and ``base``.
 - ``zmp_error_vs_reference`` / ``_vs_preview`` / ``_vs_plan``: |FSR ZMP − ZMP_ref|,
@@ -73,6 +77,8 @@ def sim_summary(result, run, nao) -> dict:
     return {
         "fell": bool(run.fell),
         "fell_time": run.fell_time,
+        "final_error_m": final["mid_stance_position"],
+        "final_error_deg": final["mid_stance_yaw_deg"],
         "samples": int(len(run.times)),
         "planned_samples": int(len(result.times)),
         "simulated_planned_samples": int(n),
@@ -95,4 +101,39 @@ def sim_summary(result, run, nao) -> dict:
         "tilt_max_deg": float(np.degrees(run.tilt.max())),
         "joint_tracking_error_max_deg": float(np.degrees(run.joint_error[:n].max())),
         "plan_zmp_error_vs_reference": error_stats(result.final.zmp_real - result.zmp_ref),
+    }
+
+
+#: the keys of ``sim.json``'s top level besides ``summary`` and ``series`` (the contract's)
+TOP_LEVEL_KEYS = ("fell", "final_error_m", "final_error_deg")
+
+
+def sim_document(summary: dict, series: dict) -> dict:
+    """``sim.json``: the contract's keys at the top, then ``summary`` and ``series``."""
+    doc = {key: summary[key] for key in TOP_LEVEL_KEYS}
+    doc.update(
+        {
+            "closed_loop": summary.get("closed_loop", False),
+            "summary": summary,
+            "series": series,
+        }
+    )
+    return doc
+
+
+def stabilizer_summary(run) -> dict | None:
+    """Figures of the stabilizer of a closed-loop run (None in open loop)."""
+    status = run.extras.get("stab_status")
+    if status is None:
+        return None
+    n = run.n_plan
+    xi, xi_ref = run.extras["stab_dcm"][:n], run.extras["stab_dcm_ref"][:n]
+    zc, zm = run.extras["stab_zmp_cmd"][:n], run.extras["stab_zmp_meas"][:n]
+    ankle = run.extras["stab_ankle"]
+    return {
+        "fallback_ticks": int(np.sum(status == "fallback")),
+        "clamped_ticks": int(np.sum(run.extras["stab_clamped"])),
+        "dcm_error": _stats(xi - xi_ref),
+        "zmp_error_vs_command": _stats(zm - zc),
+        "ankle_correction_max_deg": (float(np.degrees(np.abs(ankle).max())) if len(ankle) else 0.0),
     }

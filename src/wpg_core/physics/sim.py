@@ -593,7 +593,17 @@ def replay_joints(
     }
     stab_rows: dict[str, list] = {
         k: []
-        for k in ("status", "zmp_cmd", "zmp_meas", "dcm", "dcm_ref", "base", "ankle", "clamped")
+        for k in (
+            "status",
+            "message",
+            "zmp_cmd",
+            "zmp_meas",
+            "dcm",
+            "dcm_ref",
+            "base",
+            "ankle",
+            "clamped",
+        )
     }
     fell, fell_time = False, None
     step = max(1, N // 50)
@@ -613,6 +623,7 @@ def replay_joints(
             )
             target = out.command
             stab_rows["status"].append(out.status)
+            stab_rows["message"].append(out.message)
             stab_rows["zmp_cmd"].append(out.zmp_command)
             stab_rows["zmp_meas"].append(out.zmp_measured)
             stab_rows["dcm"].append(out.dcm)

@@ -1,15 +1,22 @@
 """``wpg simulate``: play a walk in MuJoCo physics -> sim.json, plots/ and pictures of the walk.
 
-    wpg simulate (--scenario NAME | --footsteps FILE | --run DIR) [--stages 1|2] --out DIR
+    wpg simulate (--scenario NAME | --footsteps FILE | --run DIR) [--stages 1|2]
+                 [--closed-loop | --open-loop] [--disturbance FILE] [--stabilizer FILE] --out DIR
 
 The walk comes from the offline pattern generator (``--scenario`` / ``--footsteps``, as
 ``wpg generate``) or from a previous run's ``DIR/run.mcap`` (its ``/joint_commands``,
 ``/wpg/base_pose`` and ZMP topics). The robot starts at the walk's first configuration, its
 servos get every joint sample as a 10 ms target (``wpg_core.physics.sim.replay``), and after
-the walk it holds the last posture for ``--hold`` s.
+the walk it holds the last posture for ``--hold`` s. ``--closed-loop``: the balance stabilizer
+(``wpg_core.stabilizer``, ``params/stabilizer.yaml``) corrects every command from the measured
+FSRs, IMU and joints; ``--open-loop`` (the default until the closed loop holds the targets):
+the feed-forward replay. ``--disturbance FILE``: pushes, latency, soft servos, a slope, sensor
+noise, friction (``wpg_core.physics.disturbance``, examples in ``params/disturbances/``).
 
 Outputs (written into a temporary directory beside ``--out`` and moved into place when
-complete): ``sim.json`` (the figures of ``wpg_core.physics.metrics`` and the sampled series),
+complete): ``sim.json`` (``fell``, ``final_error_m``, ``final_error_deg`` at the top, then the
+figures of ``wpg_core.physics.metrics`` and the sampled series), ``sim.mcap``
+(``wpg_ros.recording.sim_recording``),
 ``plots/zmp_x.png``, ``plots/zmp_y.png`` (measured vs planned ZMP) and ``plots/walk.png``,
 pictures of the walk like the seed's Fig. 4.4: rendered offscreen by MuJoCo when an OpenGL
 context is available (``MUJOCO_GL=egl``, the default here, or ``osmesa``), else matplotlib
@@ -82,11 +89,13 @@ def walk_from_run(run_dir: Path, nao):
 
     # Phases from the plan itself: a sole more than 1 mm above the floor is swinging.
     data = nao.model.createData()
-    phase = []
+    phase, support = [], []
     for qk in q:
         pin.framesForwardKinematics(nao.model, data, qk)
         up = [data.oMf[nao.frame_id[f]].translation[2] > 1e-3 for f in ("r_sole", "l_sole")]
         phase.append("single" if any(up) else "double")
+        # the support foot: the one on the floor; in double support the last one that was
+        support.append("left" if up[0] else "right" if up[1] or not support else support[-1])
     from wpg_core.pattern import walk_zmp
 
     zmp_real = zmp("/wpg/zmp/real")
@@ -98,6 +107,7 @@ def walk_from_run(run_dir: Path, nao):
         zmp_pc=zmp("/wpg/zmp/preview"),
         final=SimpleNamespace(q=q, zmp_real=zmp_real),
         phase=np.array(phase),
+        support=np.array(support),
         landmark=np.asarray(
             run.landmark if run.landmark is not None else load_pattern_params(None).landmark, float
         ),
@@ -253,12 +263,17 @@ def _series(run) -> dict:
     }
 
 
-def write_outputs(result, run, nao, out: Path, title: str, source: str) -> dict:
-    from wpg_core.physics.metrics import sim_summary
+def write_outputs(
+    result, run, nao, out: Path, title: str, source: str, extra: dict | None = None
+) -> dict:
+    from wpg_core.physics.metrics import sim_document, sim_summary, stabilizer_summary
+    from wpg_ros.recording.sim_recording import write_sim_mcap
 
     out.mkdir(parents=True, exist_ok=True)
     summary = sim_summary(result, run, nao)
     summary["source"] = source
+    summary.update(extra or {})
+    summary["stabilizer"] = stabilizer_summary(run)
     with tempfile.TemporaryDirectory(dir=out, prefix=".partial-") as tmp:
         tmp = Path(tmp)
         (tmp / "plots").mkdir()
@@ -267,19 +282,50 @@ def write_outputs(result, run, nao, out: Path, title: str, source: str) -> dict:
         summary["pictures"] = write_walk_pictures(
             result, run, nao, tmp / "plots" / "walk.png", title
         )
-        doc = {"summary": summary, "series": _series(run)}
+        doc = sim_document(summary, _series(run))
         (tmp / "sim.json").write_text(json.dumps(doc, indent=1) + "\n")
+        write_sim_mcap(result, run, tmp / "sim.mcap")
         (out / "plots").mkdir(exist_ok=True)
         for png in (tmp / "plots").iterdir():
             png.replace(out / "plots" / png.name)
+        (tmp / "sim.mcap").replace(out / "sim.mcap")
         (tmp / "sim.json").replace(out / "sim.json")
     return summary
+
+
+def load_loop_options(args):
+    """(disturbance, stabilizer params or None for open loop) of the command line."""
+    from wpg_core.physics.disturbance import DisturbanceError, load_disturbance
+    from wpg_core.stabilizer import StabilizerParamsError, load_stabilizer_params
+    from wpg_ros.cli.errors import CliError
+
+    try:
+        disturbance = load_disturbance(getattr(args, "disturbance", None))
+    except DisturbanceError as exc:
+        raise CliError(f"--disturbance: {exc}") from None
+    if not getattr(args, "closed_loop", False):
+        return disturbance, None
+    try:
+        return disturbance, load_stabilizer_params(getattr(args, "stabilizer", None))
+    except StabilizerParamsError as exc:
+        raise CliError(f"--stabilizer: {exc}") from None
+
+
+def simulate_walk(result, nao, physics, disturbance, stabilizer_params, hold, progress=None):
+    """The walk in MuJoCo with ``disturbance``; closed loop when ``stabilizer_params``."""
+    from wpg_core.physics.sim import NaoSim, replay
+    from wpg_core.stabilizer import Stabilizer
+
+    sim = NaoSim(nao, physics, landmark=result.landmark, disturbance=disturbance)
+    stabilizer = None
+    if stabilizer_params is not None:
+        stabilizer = Stabilizer(stabilizer_params, nao, float(result.timeline.sample_time))
+    return replay(result, sim=sim, hold=hold, progress=progress, stabilizer=stabilizer)
 
 
 def run(args) -> int:
     from wpg_core.model import NaoModel
     from wpg_core.physics.config import PhysicsParamsError, load_physics_params
-    from wpg_core.physics.sim import NaoSim, replay
     from wpg_ros.cli.errors import CliError
     from wpg_ros.cli.generate import FILE_ERRORS, file_error
     from wpg_ros.recording.progress import ProgressBar
@@ -294,6 +340,7 @@ def run(args) -> int:
         raise CliError(f"--physics: {exc}") from None
     except FILE_ERRORS as exc:
         raise CliError(file_error(args.physics, exc)) from None
+    disturbance, stabilizer_params = load_loop_options(args)
     try:
         if args.run is not None:
             nao = NaoModel()
@@ -304,9 +351,14 @@ def run(args) -> int:
             source = args.scenario or args.footsteps
     except SimulateError as exc:
         raise CliError(str(exc)) from None
-    sim = NaoSim(nao, physics, landmark=result.landmark)
-    sim_run = replay(result, sim=sim, hold=args.hold, progress=ProgressBar())
-    summary = write_outputs(result, sim_run, nao, out, title, source)
+    sim_run = simulate_walk(
+        result, nao, physics, disturbance, stabilizer_params, args.hold, ProgressBar()
+    )
+    extra = {
+        "closed_loop": stabilizer_params is not None,
+        "disturbance": disturbance.source or None,
+    }
+    summary = write_outputs(result, sim_run, nao, out, title, source, extra)
     print(simulate_text(title, summary, out))
     return 0
 
@@ -339,6 +391,28 @@ def add_parser(sub) -> None:
         type=float,
         default=1.0,
         help="seconds the last posture is held after the walk (default 1)",
+    )
+    loop = p.add_mutually_exclusive_group()
+    loop.add_argument(
+        "--closed-loop",
+        dest="closed_loop",
+        action="store_true",
+        help="correct the commands with the balance stabilizer (params/stabilizer.yaml)",
+    )
+    loop.add_argument(
+        "--open-loop",
+        dest="closed_loop",
+        action="store_false",
+        help="replay the feed-forward commands (default)",
+    )
+    p.set_defaults(closed_loop=False)
+    p.add_argument(
+        "--disturbance",
+        help="disturbance YAML: pushes, latency_ticks, kp_scale, slope, noise, friction "
+        "(examples in params/disturbances/)",
+    )
+    p.add_argument(
+        "--stabilizer", help="stabilizer parameters YAML (default params/stabilizer.yaml)"
     )
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=run)
