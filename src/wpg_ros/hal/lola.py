@@ -68,6 +68,7 @@ from __future__ import annotations
 import collections
 import math
 import socket
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -454,6 +455,8 @@ class LolaBackend(HalBackend):
         self._n = -1  # LoLA cycles since the first packet (time n * CYCLE; kept on reconnect)
         self.last_error = ""
         self._latest: Cycle | None = None
+        #: ms from a packet's read to its reply (the last 500 cycles)
+        self.reply_ms: collections.deque[float] = collections.deque(maxlen=500)
         self.test_read_delay = 0.0  # tests: a slow reader (s of sleep before each read)
 
     # -- HalBackend ---------------------------------------------------------------------------
@@ -488,6 +491,9 @@ class LolaBackend(HalBackend):
     def start(self, wake) -> None:
         """Start the I/O thread; ``wake()`` is called after each answered cycle."""
         self._wake = wake
+        # the reply must not wait for the GIL behind the node's executor thread: Python's
+        # default switch interval (5 ms) is nearly half a LoLA cycle
+        sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
         self._thread = threading.Thread(target=self._run, name="lola-io", daemon=True)
         self._thread.start()
 
@@ -575,6 +581,7 @@ class LolaBackend(HalBackend):
                 data = sock.recv(65536)
             except TimeoutError:
                 continue
+            t_read = time.perf_counter()
             if not data:
                 raise OSError("LoLA closed the socket")
             maps = packets.feed(data)
@@ -602,6 +609,7 @@ class LolaBackend(HalBackend):
                 sock.send(encode_actuators(pos, stiff), socket.MSG_DONTWAIT)
             except BlockingIOError:
                 self.counters["send_failures"] += 1
+            self.reply_ms.append(1e3 * (time.perf_counter() - t_read))
             self.counters["lola_cycles"] += 1
             cycle = Cycle(n, frame, pos, stiff, skipped)
             self._latest = cycle

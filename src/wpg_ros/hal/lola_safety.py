@@ -27,7 +27,8 @@ previous reply (a quarter of that while stiffness ramps up at start).
 over ``ramp_up_time`` at start, and to 0 over ``ramp_down_time`` on stop.
 
 **Fall detector**: the torso tilt from LoLA's ``Angles`` (the on-board filter's roll and pitch),
-acos(cos roll cos pitch) > ``fall_tilt`` (35°; the walk sways < 5°) -> latched FALLEN: the
+acos(cos roll cos pitch) > ``fall_tilt`` (40°; the still stance leans the torso ~10° forward and
+the walk sways a few degrees about it; the simulator calls 45° a fall) -> latched FALLEN: the
 set-point goes to :data:`SAFE_POSTURE` (a crouch: knees bent, arms down) at full speed and the
 stiffness drops to ``fall_stiffness`` (0.1) within ``fall_ramp_time`` (0.1 s), so the joints are
 compliant when the robot lands. A reconnection (:meth:`LolaSafety.reset`) clears it.
@@ -169,7 +170,7 @@ class LolaSafety:
         ramp_up_time: float = 1.0,
         ramp_down_time: float = 0.5,
         start_speed_scale: float = 0.25,
-        fall_tilt: float = math.radians(35.0),
+        fall_tilt: float = math.radians(40.0),
         fall_stiffness: float = 0.1,
         fall_ramp_time: float = 0.1,
         temp_warn: float = 70.0,
@@ -295,8 +296,8 @@ class LolaSafety:
         if self.state == FALLEN:
             return (
                 "ERROR",
-                f"fall detected (torso tilt {math.degrees(self.tilt):.0f} deg): safe posture, "
-                f"stiffness {self.fall_stiffness:g}",
+                f"fall detected (torso tilt > {math.degrees(self.fall_tilt):.0f} deg): safe "
+                f"posture, stiffness {self.fall_stiffness:g}",
             )
         if self.state == HOT or (self.state == STOPPED and self.temperature_level.max() >= 3):
             return "ERROR", "joint temperature critical, stopping: " + ", ".join(hot)

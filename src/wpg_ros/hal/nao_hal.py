@@ -292,6 +292,9 @@ class NaoHal(WpgNode):
             lola_socket=b.socket_path,
             lola_connected=b.connected,
         )
+        if b.reply_ms:
+            r = np.asarray(b.reply_ms)
+            values.update(reply_ms_p50=f"{np.percentile(r, 50):.3f}", reply_ms_max=f"{r.max():.3f}")
         latest = b._latest
         if latest is not None and self._cycle_reports % 10 == 1:
             f = latest.frame
