@@ -1,0 +1,163 @@
+"""wpg_core.stabilizer: off = the feed-forward pattern to 1e-12 rad, a push recovered in
+closed loop where the open loop falls (lock-step MuJoCo, deterministic), and bad sensor data
+gives a flagged fallback to feed-forward within the joint position and velocity limits."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from wpg_core.physics.disturbance import (  # noqa: E402
+    DisturbanceError,
+    disturbance_from_dict,
+    load_disturbance,
+)
+from wpg_core.physics.sim import NaoSim, replay  # noqa: E402
+from wpg_core.stabilizer import (  # noqa: E402
+    Measurement,
+    Reference,
+    Stabilizer,
+    StabilizerParams,
+    StabilizerParamsError,
+    load_stabilizer_params,
+    stabilizer_params_from_dict,
+)
+
+
+def _push(impulse, direction, at):
+    return disturbance_from_dict(
+        {"pushes": [{"impulse": impulse, "direction_deg": direction, "at": at, "duration": 0.1}]}
+    )
+
+
+def test_stabilizer_off_equals_the_feed_forward(nao, offline):
+    params = stabilizer_params_from_dict({"enabled": False})
+    run = replay(offline, NaoSim(nao), hold=0.2, stabilizer=Stabilizer(params, nao))
+    cmd = run.extras["commands"]
+    K = len(offline.times)
+    assert not run.fell
+    np.testing.assert_allclose(cmd[:K], offline.final.q[:, 7:], rtol=0, atol=1e-12)
+    assert set(run.extras["stab_status"]) == {"off"}
+
+
+def test_push_recovered_in_closed_loop_where_the_open_loop_falls(nao, offline):
+    # the short walk (4.8 s), +x push at mid-walk (2.4 s, the end of the first single
+    # support): the open loop falls from 2.0 N·s, the closed loop holds 2.0 (and 2.5)
+    push = _push(2.0, 0.0, 2.4)
+    open_run = replay(offline, NaoSim(nao, disturbance=push), hold=0.5)
+    assert open_run.fell
+    params = load_stabilizer_params()
+    runs = [
+        replay(offline, NaoSim(nao, disturbance=push), hold=0.5, stabilizer=Stabilizer(params, nao))
+        for _ in range(2)
+    ]
+    for run in runs:
+        assert not run.fell and run.n_plan == len(offline.times)
+        assert set(run.extras["stab_status"]) == {"ok"}
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)  # deterministic
+    cmd = runs[0].extras["commands"]
+    assert np.all(cmd >= nao.lower) and np.all(cmd <= nao.upper)
+    step = np.abs(np.diff(cmd, axis=0))
+    assert np.all(step <= nao.velocity_limit * 0.01 + 1e-12)
+
+
+def _tick(nao, stance_q):
+    meas = Measurement(
+        joints=stance_q[7:].copy(),
+        fsr=np.full(8, nao.total_mass * nao.gravity / 8),
+        imu_orientation=stance_q[3:7].copy(),
+        gyro=np.zeros(3),
+    )
+    ref = Reference(
+        q=stance_q, zmp=np.array([0.0, 0.05]), support="right", phase="double",
+        command=stance_q[7:].copy(),
+    )  # fmt: skip
+    return meas, ref
+
+
+@pytest.mark.parametrize(
+    "spoil",
+    [
+        ("fsr", lambda m: setattr(m, "fsr", np.r_[np.nan, m.fsr[1:]])),
+        ("fsr", lambda m: setattr(m, "fsr", np.full(8, np.inf))),
+        ("IMU", lambda m: setattr(m, "imu_orientation", np.zeros(4))),  # a dead IMU
+        ("gyro", lambda m: setattr(m, "gyro", np.array([np.nan, 0, 0]))),
+        ("joints", lambda m: setattr(m, "joints", np.full(22, np.nan))),
+        ("measurement", None),
+    ],
+)
+def test_bad_sensor_data_falls_back_to_feed_forward_within_limits(nao, stance_q, spoil):
+    what, f = spoil
+    stab = Stabilizer(load_stabilizer_params(), nao)
+    meas, ref = _tick(nao, stance_q)
+    # a few good ticks with a large CoP error build up an ankle correction
+    meas.fsr = np.r_[np.zeros(4), 40.0, 0.0, 6.0, 0.0]
+    for _ in range(30):
+        good = stab.step(meas, ref)
+    assert good.status == "ok"
+    prev = good.command
+    if f is None:
+        bad = None
+    else:
+        bad = Measurement(meas.joints.copy(), meas.fsr.copy(), meas.imu_orientation.copy(),
+                          meas.gyro.copy())  # fmt: skip
+        f(bad)
+    out = stab.step(bad, ref)
+    assert out.status == "fallback" and out.message
+    assert what.lower() in out.message.lower()
+    for _ in range(20):
+        assert np.all(out.command >= nao.lower) and np.all(out.command <= nao.upper)
+        assert np.all(np.abs(out.command - prev) <= nao.velocity_limit * 0.01 + 1e-12)
+        prev = out.command
+        out = stab.step(bad, ref)
+    np.testing.assert_allclose(prev, ref.command, atol=1e-12)  # back on the feed-forward
+
+
+def test_a_wild_reference_is_clamped_to_the_limits(nao, stance_q):
+    stab = Stabilizer(load_stabilizer_params(), nao)
+    meas, ref = _tick(nao, stance_q)
+    stab.step(meas, ref)
+    ref.command = ref.command + 3.0  # far outside the position and velocity limits
+    out = stab.step(meas, ref)
+    assert out.clamped and np.all(out.command <= nao.upper)
+    assert np.all(np.abs(out.command - stance_q[7:]) <= nao.velocity_limit * 0.01 + 1e-12)
+
+
+def test_parameter_and_disturbance_files_are_checked(tmp_path):
+    assert load_stabilizer_params().dcm_gain > 1.0
+    with pytest.raises(StabilizerParamsError, match="dcm_gain"):
+        stabilizer_params_from_dict({"dcm_gain": 0.5})
+    with pytest.raises(StabilizerParamsError, match="unknown key"):
+        stabilizer_params_from_dict({"dcm_gian": 2.0})
+    assert StabilizerParams().enabled
+    bad = tmp_path / "d.yaml"
+    bad.write_text("pushes: [{impulse: 1.0, duration: 0}]\n")
+    with pytest.raises(DisturbanceError, match=r"pushes\[0\].duration") as exc:
+        load_disturbance(bad)
+    assert "\n" not in str(exc.value)
+    bad.write_text("kp_scle: 0.5\n")
+    with pytest.raises(DisturbanceError, match="unknown key"):
+        load_disturbance(bad)
+    assert load_disturbance(None).ideal
+
+
+def test_disturbance_effects_on_the_model(nao):
+    d = disturbance_from_dict(
+        {"slope_deg": 5.0, "kp_scale": 0.25, "friction": 0.4, "latency_ticks": 2}
+    )
+    sim, ideal = NaoSim(nao, disturbance=d), NaoSim(nao)
+    g = np.asarray(sim.model.opt.gravity)
+    # rises towards +x: gravity leans back (−x), |g| unchanged
+    assert g[0] == pytest.approx(-nao.gravity * np.sin(np.radians(5.0)))
+    assert np.linalg.norm(g) == pytest.approx(nao.gravity)
+    a = sim.act[0]
+    assert sim.model.actuator_gainprm[a, 0] == pytest.approx(
+        0.25 * ideal.model.actuator_gainprm[a, 0]
+    )
+    assert sim.model.actuator_biasprm[a, 2] == pytest.approx(
+        0.5 * ideal.model.actuator_biasprm[a, 2]
+    )
+    assert sim.model.geom_friction[sim.floor_geom, 0] == pytest.approx(0.4)
+    push = _push(1.0, 90.0, 0.0)
+    np.testing.assert_allclose(push.push_force(0.05), [0, 10.0, 0], atol=1e-12)
+    assert not push.push_force(0.1).any()
