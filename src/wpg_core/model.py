@@ -24,9 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
-from .config import ParamsError, from_dict
+from .config import ParamsError, from_dict, read_yaml
 from .joints import JOINT_NAMES
 from .paths import PARAMS_DIR
 
@@ -147,8 +146,7 @@ class NaoParams:
 def load_params(path: str | Path | None = None) -> NaoParams:
     """Read and check a model YAML (default ``params/nao.yaml``)."""
     path = Path(path) if path is not None else DEFAULT_MODEL_PARAMS
-    with open(path, encoding="utf-8") as f:
-        raw = from_dict(NaoFile, yaml.safe_load(f), path.name, ModelError)
+    raw = from_dict(NaoFile, read_yaml(path, path.name, ModelError), path.name, ModelError)
     bodies = []
     for b in raw.bodies:
         where = f"{path.name}: body {b.id}"

@@ -6,9 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from wpg_core.config import ParamsError, from_dict
+from wpg_core.config import ParamsError, from_dict, read_yaml
 from wpg_core.joints import JOINT_NAMES
 from wpg_core.paths import PARAMS_DIR
 
@@ -131,8 +130,12 @@ def _positive(value: float, key: str, where: str) -> float:
 def load_physics_params(path: str | Path | None = None) -> PhysicsParams:
     """Read and check ``params/physics.yaml`` (or ``path``)."""
     path = Path(path) if path is not None else DEFAULT_PHYSICS_PARAMS
-    with open(path, encoding="utf-8") as f:
-        raw = from_dict(PhysicsFile, yaml.safe_load(f), path.name, PhysicsParamsError)
+    raw = from_dict(
+        PhysicsFile,
+        read_yaml(path, str(path), PhysicsParamsError),
+        path.name,
+        PhysicsParamsError,
+    )
     where = path.name
     if raw.integrator not in ("Euler", "implicit", "implicitfast", "RK4"):
         raise PhysicsParamsError(f"{where}: integrator must be Euler|implicit|implicitfast|RK4")

@@ -9,9 +9,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
-import yaml
-
-from ..config import ParamsError, from_dict
+from ..config import ParamsError, from_dict, read_yaml
 from ..footsteps import FootstepError
 from ..model import PARAMS_DIR
 from .errors import PlannerError
@@ -119,12 +117,7 @@ def load_planner_config(path: str | Path | None = None) -> PlannerConfig:
 
 @lru_cache(maxsize=16)
 def _load_planner_config(path: Path, mtime_ns: int, size: int) -> PlannerConfig:
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except OSError as exc:
-        raise PlannerError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise PlannerError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    raw = read_yaml(path, str(path), PlannerError, empty={})
     try:
         return _checked(raw)
     except ParamsError as exc:

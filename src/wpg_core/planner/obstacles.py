@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from ..config import read_yaml
 from .distance import distance_to_obstacle
 from .errors import PlannerError
 
@@ -85,10 +85,5 @@ def obstacles_from_dict(raw, source: str = "") -> list[Obstacle]:
 def load_obstacles(path) -> list[Obstacle]:
     """Read an obstacle file (YAML, :func:`obstacles_from_dict`); one-line PlannerError."""
     path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PlannerError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise PlannerError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    raw = read_yaml(path, str(path), PlannerError, mapping=False)
     return obstacles_from_dict(raw, str(path))

@@ -102,7 +102,8 @@ class ZmpEstimatorNode(WpgNode):
                 if part == "fsr":
                     value = cdr.joint_state_from(msg)[5]  # the forces, in effort
                     if value.shape != (8,) or not np.all(np.isfinite(value)):
-                        raise ValueError(f"/wpg/fsr needs 8 finite forces, got {list(value)}")
+                        forces = np.asarray(value, float).tolist()
+                        raise ValueError(f"/wpg/fsr needs 8 finite forces, got {forces}")
                 elif part == "joints":
                     value = joint_positions(msg)
                 else:

@@ -463,7 +463,7 @@ def run_suite(
                             last_print = time.monotonic()
                             n = window[1] - window[0]  # (the settling after it: 100 %)
                             k = min(max(mon.last_command - window[0], 0), n)
-                            say(f"  sample {k}/{n} of the walk ({100.0 * k / n:.0f}%)")
+                            say(f"  sample {k}/{n} of the walk ({100.0 * k / max(n, 1):.0f}%)")
                         if done:
                             break
                     if not expect_walk and mon.errors:

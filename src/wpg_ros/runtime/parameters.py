@@ -16,12 +16,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from wpg_core.config import read_yaml
 from wpg_core.paths import PARAMS_DIR
 
 #: the suite's parameter files
@@ -41,8 +41,7 @@ def load_params_section(path: str | Path, section: str) -> dict[str, Any]:
     ``section`` may also be ``/**`` (wildcard) or a plain mapping without ``ros__parameters``.
     """
     path = Path(path)
-    with open(path, encoding="utf-8") as f:
-        raw = yaml.safe_load(f) or {}
+    raw = read_yaml(path, empty={})
     if section not in raw:
         raise KeyError(f"{path}: no section {section!r} (sections: {', '.join(map(str, raw))})")
     body = raw[section] or {}
@@ -63,8 +62,7 @@ def load_params_section(path: str | Path, section: str) -> dict[str, Any]:
 
 def load_descriptors(path: str | Path) -> dict[str, dict[str, Any]]:
     """``name -> {description, range?, choices?}`` of the file's ``descriptors`` section."""
-    with open(path, encoding="utf-8") as f:
-        raw = yaml.safe_load(f) or {}
+    raw = read_yaml(path, empty={})
     body = (raw.get(DESCRIPTORS) or {}).get("ros__parameters") or {}
     return {str(k): dict(v) for k, v in body.items()}
 
