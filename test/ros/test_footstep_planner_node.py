@@ -204,3 +204,22 @@ def test_a_slow_goal_search_that_misses_its_boundary_is_planned_again_later(monk
             kept += 1
         assert kept >= 3  # the stance and >= 1 walked step
         assert np.allclose(final[-2:, :2].mean(axis=0), [0.6, 0.25], atol=1e-6)
+
+
+def test_a_clipped_twist_is_a_warning_naming_what_was_clipped():
+    with graph() as g:
+        planner = g.add("footstep_planner")
+        start_planner_pipeline(g)
+        g.publish(CMD_VEL, twist_msg(vx=10.0))
+        g.spin_until(
+            lambda: any(
+                "clipped" in s.message for s in g.status("footstep_planner", DiagnosticStatus.WARN)
+            ),
+            "a WARN about the clipped twist",
+        )
+        [warn] = [
+            s for s in g.status("footstep_planner", DiagnosticStatus.WARN) if "clipped" in s.message
+        ][:1]
+        # 5 cm per 0.7 s step at most: vx 10 m/s becomes 0.05 / 0.7 = 0.0714 m/s
+        limit = planner.limits.max_forward / planner.step_period
+        assert f"{limit:.4g}" in warn.message and "vx 10" in warn.message

@@ -36,7 +36,7 @@ import numpy as np
 from wpg_core.footsteps import Footstep, FootstepError, other
 from wpg_core.planner import PlannerError, PlannerLimits, obstacles_from_dict, plan_to_goal
 from wpg_core.replanning import PlannerState, PlanRequest, Replanner
-from wpg_core.velocity import Twist
+from wpg_core.velocity import Twist, clip_report
 from wpg_msgs_py import cdr
 from wpg_msgs_py.convert import (
     obstacles_from_markers,
@@ -163,6 +163,9 @@ class FootstepPlannerNode(WpgNode):
         except (ValueError, FootstepError) as exc:
             self.diagnostics.update("ERROR", f"/cmd_vel refused: {exc}")
             return
+        clipped = clip_report(twist, self.limits, self.step_period)
+        if clipped:
+            self.diagnostics.update("WARN", f"/cmd_vel {clipped}")
         self.replanner.cmd_vel(twist)
 
     def _on_obstacles(self, msg) -> None:
