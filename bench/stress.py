@@ -32,7 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 WPG = str(ROOT / ".venv/bin/wpg")
-FLOOD_SCRIPT = ROOT / "test/ros/test_recording_integrity.py"  # its ``flood`` mode
+FLOOD_SCRIPT = ROOT / "test/suite/test_recording_integrity.py"  # its ``flood`` mode
 FLOOD_TOPICS = ("/wpg/zmp/reference", "/joint_states")
 
 
@@ -278,6 +278,91 @@ def run_floods(n: int, rng: random.Random, tmp: Path, counts: dict, parallel: in
             done += len(batch)
 
 
+# --------------------------------------------------------------------------- bad inputs
+
+
+def bad_input_table(tmp: Path) -> list[tuple[str, list[str], str]]:
+    """(name, ``wpg`` argv, text the one-line error must hold): every bad input of the issue."""
+    binary = tmp / "binary.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    broken = tmp / "broken.yaml"
+    broken.write_text("t_ss: [1, 2\n")
+    unknown = tmp / "unknown.yaml"
+    unknown.write_text("bogus: 1\n")
+    many = tmp / "many.yaml"
+    many.write_text(
+        "steps:\n"
+        + "".join(f"  - [0.01, {0.1 if i % 2 == 0 else -0.1}, 0]\n" for i in range(10_000))
+    )
+    out = str(tmp / "bad_out")
+    gen = ["generate", "--scenario", "forward", "--out", out]
+    return [
+        ("binary footstep file", ["generate", "--footsteps", str(binary), "--out", out], "UTF-8"),
+        ("bad YAML --params", [*gen, "--params", str(broken)], "not valid YAML"),
+        ("unknown key --params", [*gen, "--params", str(unknown)], "unknown key"),
+        (
+            "binary --params (plan)",
+            [
+                "plan",
+                "--goal",
+                "1",
+                "0",
+                "0",
+                "--params",
+                str(binary),
+                "--out",
+                str(tmp / "p.yaml"),
+            ],
+            "UTF-8",
+        ),
+        (
+            "binary --obstacles",
+            [
+                "plan",
+                "--goal",
+                "1",
+                "0",
+                "0",
+                "--obstacles",
+                str(binary),
+                "--out",
+                str(tmp / "p.yaml"),
+            ],
+            "UTF-8",
+        ),
+        ("landmark at the head", [*gen, "--landmark", "-0.0372", "0.0492", "0.4713"], "head"),
+        ("landmark at z = -5", [*gen, "--landmark", "1", "0", "-5"], "below"),
+        ("10,000 steps", ["generate", "--footsteps", str(many), "--out", out], "limit"),
+        ("NaN goal (demo)", ["demo", "--goal", "nan", "0", "0", "--out", out], "nan"),
+        ("NaN landmark (demo)", ["demo", "--landmark", "1", "nan", "0", "--out", out], "nan"),
+    ]
+
+
+def run_bad_inputs(tmp: Path, counts: dict) -> None:
+    print("bad inputs (each: one line 'wpg: error: ...', status 2, no output, < 60 s):")
+    for name, argv, needle in bad_input_table(tmp):
+        t0 = time.monotonic()
+        try:
+            done = subprocess.run([WPG, *argv], capture_output=True, text=True, timeout=60)
+        except subprocess.TimeoutExpired:
+            counts["bad input: hangs"] += 1
+            print(f"  {name:26s} HANG (> 60 s)")
+            continue
+        err = [line for line in done.stderr.splitlines() if line.startswith("wpg: error: ")]
+        verdict = "ok"
+        if "Traceback" in done.stderr:
+            counts["bad input: tracebacks"] += 1
+            verdict = "TRACEBACK"
+        elif done.returncode != 2 or len(err) != 1 or needle.lower() not in err[0].lower():
+            counts["bad input: not a one-line error"] += 1
+            verdict = f"status {done.returncode}: {done.stderr.strip()[:80]!r}"
+        if (tmp / "bad_out").exists():
+            counts["bad input: partial output"] += 1
+            verdict += " + OUTPUT LEFT"
+        dt = time.monotonic() - t0
+        print(f"  {name:26s} {dt:5.1f} s  {verdict:4s}  {err[0][12:90] if err else ''}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=6, help="random demo stops (default 6)")
@@ -306,6 +391,10 @@ def main() -> int:
             "wrong message",
             "flood: damaged files",
             "flood: recorder exit != 0",
+            "bad input: tracebacks",
+            "bad input: hangs",
+            "bad input: not a one-line error",
+            "bad input: partial output",
         )
     }
     for k in (
@@ -317,6 +406,7 @@ def main() -> int:
         "no bag (stopped before the recorder)",
     ):
         counts[k] = 0
+    run_bad_inputs(tmp, counts)
     cases = CASES + random_stops(args.n, rng, tuple(args.window))
     t0 = time.monotonic()
     print(f"{len(cases)} demo runs:", flush=True)
@@ -331,7 +421,7 @@ def main() -> int:
     )
     for k, v in counts.items():
         print(f"  {k:40s} {v}")
-    bad = sum(counts[k] for k in list(counts)[:8])
+    bad = sum(counts[k] for k in list(counts)[:12])
     return 1 if bad else 0
 
 
