@@ -241,6 +241,8 @@ class LolaSafety:
         status are read)."""
         self._watch(frame)
         target = self.position if desired is None else np.asarray(desired, float)
+        if self.state in (STOPPING, STOPPED):
+            target = self.position  # stopping: the posture is held, commands are not followed
         if self.state in (FALLEN, HOT):
             target = SAFE_POSTURE.copy()
             target[HELD_INDEX] = self.position[HELD_INDEX]
