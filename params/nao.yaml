@@ -5,6 +5,12 @@
 # frame; `com`, `end_point` and `inertia` are in the body's own frame. SI units.
 #
 # Departures from the printed tables, each on purpose:
+# - the leg roll limits are mirrored: the seed gives both hip rolls the right leg's range
+#   [-45, 25] deg and both ankle rolls the left leg's [-25, 45]; the legs mirror each other
+#   about x-z (as the seed's own arm rolls do, and NAO's joint pages: RHipRoll -45.29..21.74,
+#   LHipRoll -21.74..45.29 deg), so LHipRoll is [-25, 45] and RAnkleRoll [-45, 25]. With the
+#   torso held upright the swing leg needs the outward roll the printed left-hip row forbade
+#   (test/core/test_model.py: every left/right pair mirrored).
 # - limits: the seed prints two rows, "joint upper limit" and "joint lower limit", but the "upper"
 #   row holds the smaller value and the "lower" row the larger (e.g. RKneePitch: upper 0, lower
 #   130). They are labelled the wrong way round; we read each pair as the interval [min, max] and
@@ -74,7 +80,7 @@ bodies:
      inertia: [[0.0002676, -5.93e-6, -0.000137],
                [-5.93e-6, 0.0006431, 1.87e-5],
                [-0.000137, 1.87e-5, 0.0005265]],
-     limits_deg: [-25, 45], velocity_limit: 4.16}
+     limits_deg: [-45, 25], velocity_limit: 4.16}
 
   # ---------------- left leg ----------------
   - {id: 8, mother: 1, name: LPelvis, joint: LHipYawPitch, mass: 0.07244,
@@ -90,7 +96,7 @@ bodies:
      inertia: [[2.791e-5, 4.982e-8, 5.31e-6],
                [4.982e-8, 0.0001015, 4.9e-10],
                [5.31e-6, 4.9e-10, 9.209e-5]],
-     limits_deg: [-45, 25], velocity_limit: 4.16}
+     limits_deg: [-25, 45], velocity_limit: 4.16}
   - {id: 10, mother: 9, name: LThigh, joint: LHipPitch, mass: 0.39798,
      axis: [0, 1, 0], position: [0, 0, 0],
      com: [0.00131, 0.00201, -0.05386], end_point: [0, 0, -0.1],

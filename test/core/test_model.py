@@ -170,7 +170,8 @@ def test_limits_are_intervals(nao):
         "RHipRoll": (-45, 25),
         "RHipPitch": (-100, 25),
         "RAnklePitch": (-75, 45),
-        "RAnkleRoll": (-25, 45),
+        "RAnkleRoll": (-45, 25),  # the seed prints (-25, 45), the left's: mirrored (below)
+        "LHipRoll": (-25, 45),  # the seed prints (-45, 25), the right's: mirrored
         "HeadPitch": (-45, 45),
         "RShoulderRoll": (-95, 0),
         "LShoulderRoll": (0, 95),
@@ -221,3 +222,27 @@ def test_bad_yaml_raises_model_error_in_nao_model_too(tmp_path, raw):
 def test_good_yaml_roundtrip_loads(tmp_path, raw):
     path = _bad_yaml(tmp_path, raw, 5, "mass", raw["bodies"][4]["mass"])  # unchanged copy
     assert nao_model(path).nq == 29
+
+
+def test_left_and_right_limits_mirror_each_other(nao):
+    """The legs and arms mirror about the x-z plane: a roll (x axis) or yaw (z axis) range of
+    the left joint is the right one's negated and reversed, a pitch (y axis) range the same.
+    Appendix E prints both hip rolls with the right range and both ankle rolls with the left
+    (params/nao.yaml explains the departure)."""
+    import numpy as np
+
+    bodies = {b.joint: b for b in nao.params.bodies if b.joint}
+    checked = 0
+    for name, right in bodies.items():
+        if not name.startswith("R") or name == "RHipYawPitch":
+            continue
+        left = bodies["L" + name[1:]]
+        lo_r, hi_r = right.limits
+        lo_l, hi_l = left.limits
+        if abs(right.axis[1]) > 0.99:  # pitch: the same range on both sides
+            assert (lo_l, hi_l) == pytest.approx((lo_r, hi_r)), name
+        else:  # roll / yaw: mirrored
+            assert (lo_l, hi_l) == pytest.approx((-hi_r, -lo_r)), name
+        checked += 1
+    assert checked == 9  # 5 leg joints and 4 arm joints per side
+    assert np.degrees(bodies["LHipRoll"].limits[1]) == pytest.approx(45.0)
