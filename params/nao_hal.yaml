@@ -8,6 +8,7 @@ nao_hal:
                              # | lola (a NAO V6 or `wpg lola-sim` over LoLA's socket: its 12 ms
                              # clock drives the node, whatever `mode` says)
     lola_socket: /tmp/robocup  # backend lola: LoLA's unix socket (retried until LoLA is up)
+    disturbance: ""          # backend mujoco: a disturbance file (params/disturbances/*.yaml), "" none
     mode: lockstep           # lockstep: tick k+1 waits for the command of tick k (or the watchdog)
                              # realtime: a wall-clock timer ticks every period
     publish_clock: true      # publish /clock (simulated time k*T, starting at 0)
@@ -28,6 +29,7 @@ descriptors:
     period: {description: "T (s): one tick; simulated time advances by T per tick", range: [1.0e-4, 1.0]}
     watchdog_periods: {description: "no command for this many periods: hold the last safe posture, WARN", range: [1, 100000]}
     backend: {description: "what executes the commands", choices: [kinematic, mujoco, lola]}
+    disturbance: {description: "backend mujoco: a disturbance file (pushes, latency, kp_scale, slope, noise, friction); '' = none"}
     lola_socket: {description: "backend lola: path of LoLA's unix stream socket (retried until LoLA is up)"}
     mode: {description: "lockstep: tick k+1 waits for the command of tick k; realtime: a wall-clock timer", choices: [lockstep, realtime]}
     publish_clock: {description: "publish /clock (simulated time k T, starting at 0)"}

@@ -151,8 +151,6 @@ def _run_demo(args, signals) -> int:
             BACKENDS["mujoco"]()
         except BackendError:
             raise CliError("--backend mujoco: the mujoco backend is not available") from None
-        except Exception:
-            pass  # implemented (it needs arguments): nao_hal builds it
     obstacles = None
     if args.obstacles:
         from wpg_core.config import ParamsError, read_yaml
@@ -199,10 +197,14 @@ def _run_demo(args, signals) -> int:
             obstacles=obstacles,
             cmd_vel=cmd_vel,
             cmd_vel_time=args.cmd_vel_time,
-            realtime=args.realtime,
+            realtime=args.realtime or args.backend == "lola",  # LoLA's clock is the wall clock
             timeout=args.timeout,
             plots=True,
-            hal_params={"backend": args.backend, "initial_posture": start_posture()},
+            hal_params={
+                "backend": args.backend,
+                "initial_posture": start_posture(),
+                **({"lola_socket": args.lola_socket} if args.backend == "lola" else {}),
+            },
             signals=signals,
         )
     except DemoError as exc:
@@ -250,7 +252,13 @@ def add_parser(sub) -> None:
         default=5.0,
         help="s of velocity walking before the zero twist that stops it",
     )
-    p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic")
+    p.add_argument("--backend", choices=("kinematic", "mujoco", "lola"), default="kinematic")
+    p.add_argument(
+        "--lola-socket",
+        default="/tmp/robocup",
+        metavar="PATH",
+        help="--backend lola: LoLA's unix socket (a NAO V6, or wpg lola-sim)",
+    )
     p.add_argument(
         "--realtime",
         action="store_true",

@@ -9,11 +9,11 @@ from wpg_ros.runtime.boot import quiet_signals
 
 # a stop while the commands import (pinocchio, rclpy: 0.5-2.5 s) exits at once, quietly
 with quiet_signals():
-    from wpg_ros.cli import bag, demo, generate, model, node, plan, simulate, urdf
+    from wpg_ros.cli import bag, demo, generate, lola_sim, model, node, plan, simulate, urdf
     from wpg_ros.cli.errors import CliError
 
 #: one module per command, each with ``add_parser(subparsers)``
-COMMANDS = (model, urdf, generate, simulate, demo, node, plan, bag)
+COMMANDS = (model, urdf, generate, simulate, demo, node, plan, bag, lola_sim)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -101,7 +101,7 @@ class MujocoBackend(HalBackend):
 
     name = "mujoco"
 
-    def __init__(self, model_params=None, physics_params=None):
+    def __init__(self, model_params=None, physics_params=None, disturbance=None):
         try:
             import mujoco  # noqa: F401
         except ImportError as exc:  # pragma: no cover - the wheel is a dependency
@@ -110,7 +110,9 @@ class MujocoBackend(HalBackend):
         from wpg_core.physics.sim import NaoSim
 
         self.nao = NaoModel(model_params or None)
-        self.sim = NaoSim(self.nao, physics_params or None)
+        # disturbance: pushes, latency, soft servos, slope, noise (wpg_core.physics.disturbance);
+        # push times count from reset
+        self.sim = NaoSim(self.nao, physics_params or None, disturbance=disturbance or None)
         self._state = None
 
     def standing_configuration(self, q: np.ndarray) -> np.ndarray:
@@ -168,7 +170,9 @@ BACKENDS: dict[str, Callable[..., HalBackend]] = {
 
 def backend_kwargs(name: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """The arguments nao_hal's parameters give backend ``name`` (``lola``: ``lola_socket``,
-    ``period``; the others take none)."""
+    ``period``; ``mujoco``: ``disturbance``, a params/disturbances file or '')."""
+    if name == "mujoco":
+        return {"disturbance": str(params.get("disturbance") or "") or None}
     if name == "lola":
         return {
             "socket_path": str(params.get("lola_socket") or "/tmp/robocup"),
