@@ -199,6 +199,12 @@ def run(args) -> int:
         print(f"wpg: warning: {warning}", file=sys.stderr, flush=True)
     summary = write_outputs(result, generator.nao, out, title, warning)
     print(generate_text(title, summary, out))
+    if args.video:
+        from wpg_ros.recording.video import walk_view, write_walk_video
+
+        view = walk_view(result, generator.nao, title=title)
+        used = write_walk_video(view, out / "walk.mp4", progress=ProgressBar(), nao=generator.nao)
+        print(f"  wrote {out}/walk.mp4 ({used})")
     return 0
 
 
@@ -224,4 +230,10 @@ def add_parser(sub) -> None:
         help="1: preview + PIK only; 2: with the ZMP correction stage (default)",
     )
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--video",
+        action="store_true",
+        help="also write OUT/walk.mp4: the walk with its footsteps, ZMP and gaze ray (MuJoCo "
+        "offscreen where OpenGL works, else a stick figure)",
+    )
     p.set_defaults(func=run)
