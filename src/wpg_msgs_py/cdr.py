@@ -11,9 +11,9 @@ Format (OMG XCDR1, "plain CDR", what rmw_fastrtps writes): a 4-byte encapsulatio
 primitive aligned to its size counted from the end of that header; a string is a uint32 length
 including the terminating NUL, the bytes and the NUL; a sequence is a uint32 count then its
 elements (an empty one has no alignment padding). Padding is written as zeros.
-``test/msgs/test_cdr.py`` checks that rclpy's ``deserialize_message`` reads every writer's bytes back
-into the message, that they equal ``serialize_message``'s outside its padding (which rclpy leaves
-uninitialised, and its buffer may be longer than the message), and every reader against
+``test/msgs/test_cdr.py`` checks that rclpy's ``deserialize_message`` reads every writer's bytes
+back into the message, that they equal ``serialize_message``'s outside its padding (which rclpy
+leaves uninitialised, and its buffer may be longer than the message), and every reader against
 ``serialize_message``.
 
 Types: builtin_interfaces/Time inside std_msgs/Header, geometry_msgs/PointStamped,
