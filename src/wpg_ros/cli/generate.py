@@ -7,6 +7,7 @@ half-written file.
 
 from __future__ import annotations
 
+import argparse
 import json
 import tempfile
 from pathlib import Path
@@ -208,8 +209,9 @@ def run(args) -> int:
     return 0
 
 
-def add_parser(sub) -> None:
-    p = sub.add_parser("generate", help="run the two-stage pattern generator offline")
+def add_walk_arguments(p) -> argparse._MutuallyExclusiveGroup:
+    """The options that choose and shape the offline walk (``generate`` and ``simulate``);
+    returns the group of its sources (``--scenario`` | ``--footsteps``)."""
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
     src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
@@ -229,6 +231,12 @@ def add_parser(sub) -> None:
         default=2,
         help="1: preview + PIK only; 2: with the ZMP correction stage (default)",
     )
+    return src
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("generate", help="run the two-stage pattern generator offline")
+    add_walk_arguments(p)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument(
         "--video",

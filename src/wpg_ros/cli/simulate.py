@@ -33,8 +33,6 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from wpg_core.footsteps import SCENARIOS
-
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is first imported
 
 #: what ``--run`` reads of run.mcap
@@ -364,28 +362,12 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
+    from wpg_ros.cli.generate import add_walk_arguments
+
     p = sub.add_parser("simulate", help="play a walk in MuJoCo physics (FSR ZMP, falls)")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--scenario", help=f"one of the seed's ch. 4 walks: {', '.join(SCENARIOS)}")
-    src.add_argument("--footsteps", help="a footstep table file (YAML, see docs/interfaces.md)")
+    src = add_walk_arguments(p)
     src.add_argument("--run", help="a previous run's directory (its run.mcap)")
-    p.add_argument(
-        "--landmark",
-        nargs=3,
-        type=float,
-        metavar=("X", "Y", "Z"),
-        help="world point the head keeps aiming at (default: the file's, or params)",
-    )
-    p.add_argument("--params", help="pattern parameters YAML (default params/pattern.yaml)")
     p.add_argument("--physics", help="physics parameters YAML (default params/physics.yaml)")
-    p.add_argument("--solver", choices=("nullspace", "qp"), help="PIK solver (default params)")
-    p.add_argument(
-        "--stages",
-        type=int,
-        choices=(1, 2),
-        default=2,
-        help="1: preview + PIK only; 2: with the ZMP correction stage (default)",
-    )
     p.add_argument(
         "--hold",
         type=float,
