@@ -93,3 +93,16 @@ def test_a_bad_value_is_refused_naming_the_parameter(context, overrides, error, 
     with pytest.raises(error, match=text) as info:
         _hal(context, **overrides)
     assert "\n" not in str(info.value)
+
+
+def test_every_node_declares_sched_priority_read_only_in_range(context):
+    from wpg_ros.nodes.head_tracker import HeadTrackerNode
+
+    node = HeadTrackerNode(context=context)
+    d = node.describe_parameter("sched_priority")
+    assert d.read_only and (d.integer_range[0].from_value, d.integer_range[0].to_value) == (0, 99)
+    node.destroy_node()
+    with pytest.raises(InvalidParameterValueException, match="sched_priority"):
+        HeadTrackerNode(
+            context=context, parameter_overrides=[Parameter("sched_priority", value=200)]
+        )

@@ -34,7 +34,13 @@ from wpg_msgs_py.qos import deep
 from wpg_msgs_py.topics import Topic
 from wpg_ros.runtime.diagnostics import Diagnostics, TickTimer
 from wpg_ros.runtime.executor import StopSignals, spin
-from wpg_ros.runtime.parameters import NODES_PARAMS, ParameterError, declare_parameters
+from wpg_ros.runtime.parameters import (
+    NODES_PARAMS,
+    ParameterError,
+    declare_parameters,
+    descriptor,
+    load_descriptors,
+)
 
 #: every wpg node's scheduling parameter: 0 = the normal scheduler, N > 0 = SCHED_FIFO at N
 SCHED_PARAM = "sched_priority"
@@ -84,8 +90,11 @@ class WpgNode(Node):
         )
         self.diagnostics = Diagnostics(self, hardware_id=hardware_id)
         self.tick_timer = TickTimer()
-        if SCHED_PARAM not in self.params:
-            self.params[SCHED_PARAM] = self.declare_parameter(SCHED_PARAM, 0).value
+        if SCHED_PARAM not in self.params:  # every node has it, with its file's descriptor
+            spec = load_descriptors(self.PARAMS)[SCHED_PARAM]
+            self.params[SCHED_PARAM] = self.declare_parameter(
+                SCHED_PARAM, 0, descriptor(SCHED_PARAM, spec, 0)
+            ).value
         self.sched_note = set_realtime_priority(int(self.params[SCHED_PARAM]))
         if self.sched_note:
             self.diagnostics.update("WARN", self.sched_note)
