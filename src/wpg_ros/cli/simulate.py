@@ -282,7 +282,7 @@ def write_outputs(
         )
         doc = sim_document(summary, _series(run))
         (tmp / "sim.json").write_text(json.dumps(doc, indent=1) + "\n")
-        write_sim_mcap(result, run, tmp / "sim.mcap")
+        write_sim_mcap(result, run, tmp / "sim.mcap", nao=nao)
         (out / "plots").mkdir(exist_ok=True)
         for png in (tmp / "plots").iterdir():
             png.replace(out / "plots" / png.name)

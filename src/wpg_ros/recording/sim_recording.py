@@ -13,7 +13,12 @@ Topics (stamp and log time = k T, the plan's sample time; the hold after the wal
   ``/wpg/stabilizer/dcm_reference`` (z = 0), ``/wpg/stabilizer/base_estimate`` (the base
   from the IMU and the support foot),
   ``/wpg/stabilizer/ankle`` (JointState: the ankle corrections, rad) and ``/diagnostics`` (the
-  stabilizer's status whenever it changes: OK, ERROR on a fallback to feed-forward).
+  stabilizer's status whenever it changes: OK, ERROR on a fallback to feed-forward);
+- the viewer topics (:class:`wpg_ros.recording.visual.VisualRecording`): ``/robot_description``,
+  ``/tf_static``, ``/tf`` of the commanded configuration (the plan's base, the joints sent to
+  the servos) with the simulator's base as frame ``base_measured``, ``/wpg/markers/plan`` (the
+  footsteps, the landmark) and ``/wpg/markers`` (ZMP reference / preview / real / measured,
+  CoM, the support polygon, the gaze ray).
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from sensor_msgs.msg import Imu, JointState
 from wpg_msgs_py import topics as T
 from wpg_msgs_py.convert import joint_state, point_stamped, pose_stamped_from_se3, time_from_ns
 from wpg_ros.recording.mcap_io import McapRosWriter
+from wpg_ros.recording.visual import VisualRecording
 
 ANKLE_NAMES = ("RAnklePitch", "RAnkleRoll", "LAnklePitch", "LAnkleRoll")
 FSR_NAMES = ("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR", "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR")
@@ -83,9 +89,39 @@ def _diagnostic(status: str, message: str, stamp) -> DiagnosticArray:
     return arr
 
 
-def write_sim_mcap(result, run, path: Path, sample_time: float | None = None) -> None:
+def _sample_points(result, run, k: int, K: int) -> dict:
+    """The marker points of sample ``k``: the plan's (while it lasts) and the measured ZMP."""
+    points = {}
+    if k < K:
+        points["zmp/reference"] = result.zmp_ref[k]
+        points["zmp/preview"] = result.zmp_pc[k]
+        final = result.final
+        if getattr(final, "zmp_real", None) is not None:
+            points["zmp/real"] = final.zmp_real[k]
+        if getattr(final, "com", None) is not None:
+            points["com/corrected"] = final.com[k]
+    points["zmp/measured"] = run.zmp_measured[k]
+    return {ns: p for ns, p in points.items() if _finite(p)}
+
+
+def _support(result, nao, k: int):
+    """The support polygon of plan sample ``k`` (a planned walk's timeline), else None."""
+    from wpg_core.zmp_reference import support_polygon
+
+    timeline = result.timeline
+    if getattr(timeline, "plan", None) is None or not 0 <= k < timeline.n_samples:
+        return None
+    return support_polygon(timeline, k, nao)
+
+
+def write_sim_mcap(result, run, path: Path, sample_time: float | None = None, nao=None) -> None:
     """Every simulated sample of ``run`` (a :class:`wpg_core.physics.sim.SimRun` of the walk
-    ``result``) on the topics of the module docstring."""
+    ``result``) on the topics of the module docstring (``nao``: the model, default
+    ``NaoModel()``)."""
+    if nao is None:
+        from wpg_core.model import NaoModel
+
+        nao = NaoModel()
     T_s = float(sample_time if sample_time is not None else result.timeline.sample_time)
     t_ns = int(round(T_s * 1e9))
     plan_q = np.asarray(result.final.q)
@@ -93,11 +129,23 @@ def write_sim_mcap(result, run, path: Path, sample_time: float | None = None) ->
     ex = run.extras
     closed = "stab_status" in ex
     last_status = None
+    landmark = getattr(result, "landmark", None)
     with McapRosWriter(path) as bag:
+        visual = VisualRecording(bag, nao)
+        visual.start(0)
+        plan = getattr(result.timeline, "plan", None)
+        steps = [*plan.initial.values(), *plan.steps] if plan is not None else []
+        visual.plan(steps, 0, landmark)
         for k in range(len(run.q)):
             t = k * t_ns
             stamp = time_from_ns(t)
             j = min(k, K - 1)
+            joints = ex["commands"][k] if "commands" in ex else plan_q[j, 7:]
+            q_cmd = np.concatenate([plan_q[j, :7], np.asarray(joints, dtype=float)])
+            visual.sample(
+                t, q_cmd, _sample_points(result, run, k, K), _support(result, nao, k), landmark
+            )
+            visual.measured_base(t, run.q[k, :7])
             bag.write(
                 T.BASE_POSE.name, pose_stamped_from_se3(pin.XYZQUATToSE3(plan_q[j, :7]), stamp), t
             )

@@ -106,6 +106,7 @@ FEEDS = (
     "/wpg/base_pose",
     "/wpg/base_pose/measured",
     "/wpg/footsteps",
+    "/wpg/obstacles",
     "/landmark",
     *POINT_TOPICS,
 )
@@ -114,7 +115,8 @@ FEEDS = (
 class LiveVisual:
     """:class:`VisualRecording` of a live run, fed the CDR bytes the recorder takes
     (``feed(topic, data, log_ns)``): /tf when the joint command and the base pose of a sample
-    are both in, the plan's markers for each /wpg/footsteps, the points as they come."""
+    are both in, the plan's markers for each /wpg/footsteps and each /wpg/obstacles (the
+    obstacles drawn with the plan), the points as they come."""
 
     def __init__(self, bag: McapRosWriter, nao: NaoModel, t_ns: int):
         self.visual = VisualRecording(bag, nao)
@@ -126,6 +128,8 @@ class LiveVisual:
         self.landmark: np.ndarray | None = None
         self.timeline = None
         self.plan_start = 0
+        self.footsteps: list = []
+        self.obstacles: list[dict] = []
 
     def feed(self, topic: str, data: bytes, log_ns: int) -> None:
         try:
@@ -143,7 +147,16 @@ class LiveVisual:
             self.plan_start = sample_index(cdr.header_of(data)[0], self.t_ns)
             p = load_pattern_params()
             self.timeline = build_timeline(plan, p.timing, p.sample_time)
-            self.visual.plan([*plan.initial.values(), *plan.steps], log_ns, self.landmark)
+            self.footsteps = [*plan.initial.values(), *plan.steps]
+            self.visual.plan(self.footsteps, log_ns, self.landmark, self.obstacles)
+        elif topic == "/wpg/obstacles":
+            from rclpy.serialization import deserialize_message
+
+            from wpg_msgs_py.convert import obstacles_from_markers
+            from wpg_msgs_py.topics import OBSTACLES
+
+            self.obstacles = obstacles_from_markers(deserialize_message(data, OBSTACLES.type))
+            self.visual.plan(self.footsteps, log_ns, self.landmark, self.obstacles)
         elif topic == "/wpg/base_pose/measured":
             stamp = cdr.header_of(data)[0]
             self.visual.measured_base(stamp, base_from_msg(data))
