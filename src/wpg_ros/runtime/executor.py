@@ -51,12 +51,12 @@ _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
 class _Entities:
     """The entities of some nodes, their handles and the wait set sized for them."""
 
-    def __init__(self, nodes, guards, context):
+    def __init__(self, nodes, guards, context, waited=None):
         self.timers, self.subs, self.guards, self.clients, self.services = [], [], [], [], []
         self.waitables = []
         for node in nodes:
             self.timers += list(node.timers)
-            self.subs += list(node.subscriptions)
+            self.subs += [s for s in node.subscriptions if waited is None or waited(s)]
             self.guards += list(node.guards)
             self.clients += list(node.clients)
             self.services += list(node.services)
@@ -239,6 +239,10 @@ class LeanExecutor(Executor):
     def _stopped(self) -> bool:
         return self._stop is not None and self._stop.requested
 
+    #: which subscriptions the wait includes (None: all; runtime.container leaves out those
+    #: its in-process bus serves)
+    _waited: Callable | None = None
+
     def spin(self) -> None:
         """Execute callbacks until shutdown or a stop request."""
         while self._context.ok() and not self._is_shutdown and not self._stopped():
@@ -310,7 +314,9 @@ class LeanExecutor(Executor):
         if ents is None:
             with self._nodes_lock:
                 nodes = list(self._nodes)
-            ents = self._entities = _Entities(nodes, (self._guard, self._sigint_gc), self._context)
+            ents = self._entities = _Entities(
+                nodes, (self._guard, self._sigint_gc), self._context, self._waited
+            )
         timeout_ns = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
         with self._context.handle:
             ws = ents.wait(timeout_ns)

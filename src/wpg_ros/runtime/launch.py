@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import signal
+import sys
 import threading
 import time
 from collections.abc import Mapping
@@ -151,13 +152,32 @@ def start_suite(
     node_params: Mapping[str, Mapping] | None = None,
     skip=(),
     realtime: bool = False,
+    single_process: bool = False,
+    bus: bool = True,
 ) -> list[str]:
     """Start every node of the suite in ``procs`` (a ProcessGroup), each its own process;
     ``params_file``: a nodes YAML passed as ``--params-file`` (overrides params/nodes.yaml);
     ``hal_params``/``node_params``: ``-p`` overrides; ``realtime``: each node also gets
-    :func:`realtime_overrides` (under those). Returns the node names."""
+    :func:`realtime_overrides` (under those). ``single_process``: every node in one process
+    ``wpg_suite`` instead (wpg_ros.runtime.container; ``bus``: its in-process hand-off).
+    Returns the node names."""
     names = []
     extra = realtime_overrides(params_file) if realtime else {}
+    if single_process:  # python -m wpg_ros.runtime.container (its per-node -p as JSON)
+        every = {
+            n: {**extra.get(n, {}), **(node_params or {}).get(n, {})}
+            for n in NODES
+            if n not in skip
+        }
+        if "nao_hal" in every:
+            every["nao_hal"] = {**(hal_params or {}), **every["nao_hal"]}
+        argv = [sys.executable, "-m", "wpg_ros.runtime.boot", "wpg_ros.runtime.container"]
+        argv += ["--nodes", *every, "--params-json", json.dumps(every)]
+        argv += [*(() if bus else ("--no-bus",)), "--ros-args"]
+        procs.start(
+            "wpg_suite", argv + (["--params-file", str(params_file)] if params_file else [])
+        )
+        return list(every)
     for name, (module, _cls, argv) in NODES.items():
         if name in skip:
             continue
@@ -308,6 +328,7 @@ def run_suite(
     on_walking=None,
     on_walking_sample: int = 50,
     signals: LauncherSignals | None = None,
+    single_process: bool = False,
 ) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
 
@@ -329,6 +350,7 @@ def run_suite(
     ``on_walking(procs, sample)``: called once ``on_walking_sample`` samples into the walk
     (fault and replanning tests). ``signals``: a :class:`LauncherSignals` whose ``phase`` this
     run keeps up to date (``wpg demo``: SIGINT/SIGTERM raise :class:`Interrupted`).
+    ``single_process``: the seven nodes in one process (wpg_ros.runtime.container), not seven.
     Raises DemoError on a fault (after stopping every process; no summary written). Stopped by
     a signal (:class:`Interrupted`), it stops the recorder first and keeps run.mcap.
     """
@@ -388,7 +410,13 @@ def run_suite(
             ros_environment() as env,
             ProcessGroup(env, log_dir=out / "logs", sigint_timeout=5.0) as procs,
         ):
-            names = start_suite(procs, hal_params=hal, node_params=node_params, realtime=realtime)
+            names = start_suite(
+                procs,
+                hal_params=hal,
+                node_params=node_params,
+                realtime=realtime,
+                single_process=single_process,
+            )
             recorder = procs.start_node(
                 "wpg_ros.nodes.recorder",
                 name="wpg_recorder",
@@ -400,7 +428,7 @@ def run_suite(
             mon = Monitor(ctx, t_ns, pattern)
             try:
                 say(
-                    f"wpg demo: started {len(names) + 1} processes (ROS_DOMAIN_ID="
+                    f"wpg demo: started {len(procs.processes)} processes (ROS_DOMAIN_ID="
                     f"{env['ROS_DOMAIN_ID']}), waiting for the graph ..."
                 )
                 procs.wait_for_nodes([*names, "wpg_recorder"], timeout=60.0, node=mon.node)
