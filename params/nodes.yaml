@@ -86,6 +86,16 @@ head_tracker:
     angular_speed: 1.0       # rad/s: how fast the aim point turns to a new landmark, seen from the head
     head_height: 0.42        # m: approximate height of the head frame above the floor
     range_margin: 0.05       # rad kept inside the HeadYaw/HeadPitch limits
+# foxglove_bridge: not in the walking chain; `wpg demo --foxglove` starts it (the Foxglove app
+# connects to ws://host:port; docs/foxglove/wpg_layout.json is its layout).
+foxglove_bridge:
+  ros__parameters:
+    use_sim_time: false
+    pattern_params: ""
+    model_params: ""
+    host: "127.0.0.1"        # 0.0.0.0: reachable from other machines
+    port: 8765               # the Foxglove app's default; 0: any free port
+    max_rate_hz: 40.0        # each stream (and /tf) is sent at most this often (wall clock)
 # descriptors: not a node. The description and range (inclusive) or choices of every parameter
 # above; each node declares its parameters with these (wpg_ros.runtime.parameters), so a bad
 # value is refused at start-up with a message naming it.
@@ -116,3 +126,6 @@ descriptors:
     angular_speed: {description: "how fast the aim turns to a new landmark, seen from the head (rad/s)", range: [1.0e-6, 100.0]}
     head_height: {description: "approximate height of the head frame above the floor (m)", range: [0.0, 2.0]}
     range_margin: {description: "margin kept inside the HeadYaw/HeadPitch limits (rad)", range: [0.0, 1.0]}
+    host: {description: "address the Foxglove WebSocket server binds to"}
+    port: {description: "TCP port of the Foxglove WebSocket server (0: any free port)", range: [0, 65535]}
+    max_rate_hz: {description: "each forwarded stream and /tf at most this often (Hz, wall clock)", range: [1.0, 1000.0]}

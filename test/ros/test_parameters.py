@@ -33,7 +33,7 @@ def _sections(path):
 def test_every_parameter_has_a_descriptor_its_default_obeys(path):
     specs = load_descriptors(path)
     sections = _sections(path)
-    assert set(sections) <= set(NODES)  # one section per node of the suite
+    assert set(sections) <= {*NODES, "foxglove_bridge"}  # one per node (the bridge: optional)
     for section in sections:
         for name, default in load_params_section(path, section).items():
             if name == "use_sim_time":  # rclpy's own

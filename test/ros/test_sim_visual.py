@@ -79,3 +79,20 @@ def test_live_plan_markers_carry_the_obstacles(tmp_path, nao):
     [cyl] = [m for m in plan.markers if m.type == 3]  # CYLINDER
     assert (cyl.pose.position.x, cyl.pose.position.y) == pytest.approx((0.3, -0.2))
     assert cyl.scale.x == pytest.approx(0.1)
+
+
+def test_a_recorded_run_gives_a_walk_view(nao):
+    """`wpg demo --video`'s view of run.mcap: the commanded motion, plan, ZMPs, landmark."""
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_ros.recording.video import run_view
+    from wpg_testing.suite import BAGS
+
+    run = read_run(BAGS / "goal_short.mcap")
+    view = run_view(run, nao)
+    assert view.q.shape == (len(view.times), 29) and len(view.times) > 100
+    assert np.all(np.diff(view.times) > 0)
+    assert len(view.footsteps) == 2 + len(run.plan.steps)
+    assert {"reference", "preview"} <= set(view.zmp)
+    assert view.landmark is not None
+    k = len(view.times) // 2
+    assert view.support is not None and view.support(k) is not None

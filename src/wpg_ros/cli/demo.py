@@ -206,13 +206,28 @@ def _run_demo(args, signals) -> int:
                 **({"lola_socket": args.lola_socket} if args.backend == "lola" else {}),
             },
             signals=signals,
+            foxglove_port=args.foxglove_port if args.foxglove else None,
         )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
         return 1
     signals.phase = "printing the summary"
     print(demo_text(summary, out))
+    if args.video:
+        signals.phase = "video"
+        _write_video(out)
     return 0
+
+
+def _write_video(out: Path) -> None:
+    """OUT/walk.mp4 of the recorded walk (OUT/run.mcap), as ``wpg generate --video``."""
+    from wpg_ros.recording.progress import ProgressBar
+    from wpg_ros.recording.run_reader import read_run
+    from wpg_ros.recording.video import run_view, write_walk_video
+
+    view = run_view(read_run(out / "run.mcap"), title=f"wpg demo ({out.name})")
+    used = write_walk_video(view, out / "walk.mp4", progress=ProgressBar())
+    print(f"  wrote {out}/walk.mp4 ({used})")
 
 
 def add_parser(sub) -> None:
@@ -266,4 +281,23 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--timeout", type=float, default=600.0, help="give up after this many s")
     p.add_argument("--out", default="demo_out", help="output directory (default demo_out)")
+    p.add_argument(
+        "--video",
+        action="store_true",
+        help="after the run, write OUT/walk.mp4 from OUT/run.mcap (as wpg generate --video)",
+    )
+    p.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="live view: also start foxglove_bridge, a Foxglove WebSocket server with the robot, "
+        "its TF, markers and plots (open ws://127.0.0.1:PORT in the Foxglove app with "
+        "docs/foxglove/wpg_layout.json)",
+    )
+    p.add_argument(
+        "--foxglove-port",
+        type=int,
+        default=8765,
+        metavar="N",
+        help="--foxglove: the server's port (default 8765)",
+    )
     p.set_defaults(func=_cmd_demo)

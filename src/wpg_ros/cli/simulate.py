@@ -358,6 +358,12 @@ def run(args) -> int:
     }
     summary = write_outputs(result, sim_run, nao, out, title, source, extra)
     print(simulate_text(title, summary, out))
+    if args.video:  # the simulated walk: its measured configurations and FSR ZMP
+        from wpg_ros.recording.video import sim_view, write_walk_video
+
+        view = sim_view(result, sim_run, nao, title=f"{title} (MuJoCo)")
+        used = write_walk_video(view, out / "walk.mp4", progress=ProgressBar(), nao=nao)
+        print(f"  wrote {out}/walk.mp4 ({used})")
     return 0
 
 
@@ -397,4 +403,10 @@ def add_parser(sub) -> None:
         "--stabilizer", help="stabilizer parameters YAML (default params/stabilizer.yaml)"
     )
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--video",
+        action="store_true",
+        help="also write OUT/walk.mp4: the simulated walk (measured base and joints) with its "
+        "footsteps, measured and reference ZMP, gaze ray",
+    )
     p.set_defaults(func=run)

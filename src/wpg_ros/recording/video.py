@@ -113,6 +113,92 @@ def walk_view(result, nao: NaoModel | None = None, zmp_measured=None, title: str
     )
 
 
+def _padded(series, n: int) -> np.ndarray:
+    """``series`` (K, >= 2) as (n, 2): cut or padded with NaN rows (not drawn)."""
+    out = np.full((n, 2), np.nan)
+    a = np.asarray(series, dtype=float)[:n, :2]
+    out[: len(a)] = a
+    return out
+
+
+def sim_view(result, run, nao: NaoModel | None = None, title: str = "") -> WalkView:
+    """The view of a walk played in MuJoCo (``wpg simulate``): ``run`` (a
+    :class:`wpg_core.physics.sim.SimRun`)'s measured configurations (the simulator's base and
+    joints), the plan's footsteps, ZMP reference and preview of the plan and the measured
+    (FSR) ZMP, the landmark and the plan's support polygons (a planned walk's)."""
+    from wpg_core.zmp_reference import support_polygon
+
+    nao = nao if nao is not None else NaoModel()
+    n = len(run.q)
+    timeline = result.timeline
+    plan = getattr(timeline, "plan", None)
+    steps = [plan.initial["right"], plan.initial["left"], *plan.steps] if plan is not None else []
+    zmp = {
+        "reference": _padded(result.zmp_ref, n),
+        "preview": _padded(result.zmp_pc, n),
+        "measured": _padded(run.zmp_measured, n),
+    }
+
+    def support(k: int):
+        if plan is None or not 0 <= int(k) < timeline.n_samples:
+            return None
+        return support_polygon(timeline, int(k), nao)
+
+    return WalkView(
+        times=np.asarray(run.times, dtype=float),
+        q=run.q,
+        footsteps=steps,
+        zmp=zmp,
+        landmark=np.asarray(result.landmark, dtype=float),
+        support=support,
+        title=title,
+    )
+
+
+def run_view(run, nao: NaoModel | None = None, title: str = "") -> WalkView:
+    """The view of a recorded walk (:class:`wpg_ros.recording.run_reader.RecordedRun` of a
+    ``run.mcap``, ``wpg demo``'s): the commanded configurations (``/wpg/base_pose`` and
+    ``/joint_commands``) of every sample that has both, the last plan's footsteps and support
+    polygons, ZMP reference / preview / real / measured, the landmark."""
+    from wpg_core.config import load_pattern_params
+    from wpg_core.zmp_reference import build_timeline, support_polygon
+
+    nao = nao if nao is not None else NaoModel()
+    joints, base = run.topic("/joint_commands"), run.topic("/wpg/base_pose")
+    samples = sorted(set(joints) & set(base))
+    if not samples:
+        raise ValueError(f"{run.path}: no sample with both /joint_commands and /wpg/base_pose")
+    q = np.array([np.concatenate([base[k], joints[k]]) for k in samples])
+    zmp = {}
+    for name in ("reference", "preview", "real", "measured"):
+        got = run.topic(f"/wpg/zmp/{name}")
+        if got:
+            zmp[name] = np.array([got[k][:2] if k in got else (np.nan, np.nan) for k in samples])
+    steps: list = []
+    support: Callable[[int], np.ndarray | None] | None = None
+    if run.plan is not None:
+        plan, start = run.plan, int(run.plan_start or 0)
+        steps = [plan.initial["right"], plan.initial["left"], *plan.steps]
+        p = load_pattern_params(None)
+        timeline = build_timeline(plan, p.timing, p.sample_time)
+
+        def polygon(i: int):
+            k = samples[int(i)] - start
+            return support_polygon(timeline, k, nao) if 0 <= k < timeline.n_samples else None
+
+        support = polygon
+
+    return WalkView(
+        times=np.array(samples, dtype=float) * run.sample_ns * 1e-9,
+        q=q,
+        footsteps=steps,
+        zmp=zmp,
+        landmark=None if run.landmark is None else np.asarray(run.landmark, dtype=float)[:3],
+        support=support,
+        title=title,
+    )
+
+
 # --------------------------------------------------------------------------- encoding
 
 
@@ -321,8 +407,9 @@ def mujoco_frames(
                 center = [f.x + ct * c[0] - st * c[1], f.y + st * c[0] + ct * c[1], 0.0008]
                 half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.0008]
                 add(scene, G.mjGEOM_BOX, half, center, _yaw_mat(f.theta), SIDE_COLORS[f.side])
-            if view.support is not None:
-                poly = np.asarray(view.support(k), dtype=float)
+            poly = view.support(k) if view.support is not None else None
+            if poly is not None:  # (none beyond the plan)
+                poly = np.asarray(poly, dtype=float)
                 for a, b in zip(poly, np.roll(poly, -1, axis=0)):
                     line(scene, [*a, 0.002], [*b, 0.002], 0.002, SUPPORT_COLOR)
             for name, series in view.zmp.items():
@@ -402,10 +489,13 @@ def stick_frames(
                     art.set_data_3d([p[0]], [p[1]], [0.0])
                 else:
                     art.set_data_3d([], [], [])
-            if view.support is not None:
-                poly = np.asarray(view.support(k), dtype=float)
+            poly = view.support(k) if view.support is not None else None
+            if poly is not None:  # (none beyond the plan)
+                poly = np.asarray(poly, dtype=float)
                 loop = np.vstack([poly, poly[:1]])
                 support_art.set_data_3d(loop[:, 0], loop[:, 1], np.zeros(len(loop)))
+            else:
+                support_art.set_data_3d([], [], [])
             if view.landmark is not None:
                 head = data.oMf[nao.frame_id["head"]].translation
                 ray = np.array([head, view.landmark])

@@ -329,6 +329,7 @@ def run_suite(
     on_walking_sample: int = 50,
     signals: LauncherSignals | None = None,
     single_process: bool = False,
+    foxglove_port: int | None = None,
 ) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
 
@@ -351,6 +352,8 @@ def run_suite(
     (fault and replanning tests). ``signals``: a :class:`LauncherSignals` whose ``phase`` this
     run keeps up to date (``wpg demo``: SIGINT/SIGTERM raise :class:`Interrupted`).
     ``single_process``: the seven nodes in one process (wpg_ros.runtime.container), not seven.
+    ``foxglove_port``: also start ``foxglove_bridge`` (the live view for the Foxglove app,
+    ``ws://127.0.0.1:PORT``) as a process of its own.
     Raises DemoError on a fault (after stopping every process; no summary written). Stopped by
     a signal (:class:`Interrupted`), it stops the recorder first and keeps run.mcap.
     """
@@ -423,6 +426,13 @@ def run_suite(
                 args=["--out", str(mcap_path), "--visual", "--topics", *topics],
                 params={"use_sim_time": True},
             )
+            if foxglove_port is not None:  # the live view (wpg demo --foxglove)
+                procs.start_node(
+                    "wpg_ros.nodes.foxglove_bridge",
+                    name="foxglove_bridge",
+                    params={"port": int(foxglove_port)},
+                )
+                say(f"Foxglove: open a connection to ws://127.0.0.1:{foxglove_port}")
             ctx = Context()
             rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
             mon = Monitor(ctx, t_ns, pattern)
