@@ -17,6 +17,7 @@ from wpg_testing import ROOT
 pytest.importorskip("mujoco")
 
 GOAL = (0.3, 0.1, 0.2)  # m, m, rad: a short walk (~8 s)
+SPEED = 0.5
 TOLERANCE = (0.03, math.radians(3.0))
 
 
@@ -53,6 +54,10 @@ def test_goal_walk_through_lola_sim(tmp_path):
             str(sock),
             "--truth",
             str(truth),
+            # at half speed: its Python physics (~5 ms of a 12 ms cycle) misses replies on a
+            # loaded 2-core CI machine, and a missed reply is a held set-point for the robot
+            "--speed",
+            str(SPEED),
         ],
         cwd=ROOT,
         stdout=subprocess.PIPE,
