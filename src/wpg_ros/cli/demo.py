@@ -207,6 +207,7 @@ def _run_demo(args, signals) -> int:
             },
             signals=signals,
             foxglove_port=args.foxglove_port if args.foxglove else None,
+            single_process=args.single_process,
         )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
@@ -278,6 +279,12 @@ def add_parser(sub) -> None:
         "--realtime",
         action="store_true",
         help="real time (nao_hal's wall-clock timer) instead of lock-step sim time",
+    )
+    p.add_argument(
+        "--single-process",
+        action="store_true",
+        help="every node in one process on one executor, with in-process hand-off "
+        "(wpg_ros.runtime.container; ~1/3 of the CPU); default: each node its own process",
     )
     p.add_argument("--timeout", type=float, default=600.0, help="give up after this many s")
     p.add_argument("--out", default="demo_out", help="output directory (default demo_out)")

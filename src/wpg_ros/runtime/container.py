@@ -120,9 +120,13 @@ class InProcessBus:
         return bool(self._queue)
 
     def drain(self, stopped: Callable[[], bool]) -> None:
-        """Run every queued delivery, those queued meanwhile included (FIFO)."""
+        """Run the deliveries queued so far (FIFO); those they queue wait for the next round,
+        after a look at DDS and the timers (lock-step, the tick's chain never ends on the bus
+        alone: a drain to empty would never take a /goal_pose)."""
         queue = self._queue
-        while queue and not stopped():
+        for _ in range(len(queue)):
+            if stopped():
+                return
             sub, data = queue.popleft()
             if sub.handle.pointer == 0:  # pragma: no cover - destroyed meanwhile
                 continue
