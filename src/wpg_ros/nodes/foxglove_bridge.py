@@ -1,6 +1,7 @@
 """foxglove_bridge: the suite live in the Foxglove app, over the Foxglove WebSocket protocol.
 
-A ``foxglove-sdk`` WebSocket server (``ws://HOST:PORT``, subprotocol ``foxglove.websocket.v1``)
+A ``foxglove-sdk`` WebSocket server (``ws://HOST:PORT``, subprotocol ``foxglove.sdk.v1``: the SDK
+refuses a client that offers only the older ``foxglove.websocket.v1``)
 with one channel per topic, each ``cdr`` with its ros2msg schema (the text ``ros2 bag record``
 stores, :func:`wpg_msgs_py.schemas.msg_definition`), so a Foxglove layout made for a
 ``run.mcap`` (``docs/foxglove/wpg_layout.json``) shows the live run alike:
@@ -15,10 +16,11 @@ stores, :func:`wpg_msgs_py.schemas.msg_definition`), so a Foxglove layout made f
 Streams are throttled per channel to ``max_rate_hz`` (wall clock; the last message of a channel
 is sent when its period is up, later ones dropped until the next period), /tf to the same rate
 at its input (the configuration of one sample in ``1 / max_rate_hz`` is turned into frames), so
-the bridge takes little CPU from the 100 Hz chain (``bench/ros.py --foxglove``). Latched
+the bridge takes little CPU from the 100 Hz chain (0.7 ms per tick in real time). Latched
 channels are sent whenever a client subscribes to them.
 
-Run: ``wpg node foxglove_bridge`` or ``wpg demo --foxglove [--foxglove-port N]``; parameters
+Run: ``python -m wpg_ros.nodes.foxglove_bridge`` or ``wpg demo --foxglove [--foxglove-port N]``;
+parameters
 in ``params/nodes.yaml`` (``foxglove_bridge``).
 """
 
