@@ -1,6 +1,6 @@
 """Benchmarks of the ROS 2 node suite (every node its own process, as ``wpg demo`` runs it).
 
-    .venv/bin/python bench/ros.py [--duration 60] [--lockstep-samples 400]
+    .venv/bin/python bench/ros.py [--duration 60] [--lockstep-samples 400] [--single-process]
 
 1. lock-step: throughput (ticks/s of simulated time), CPU ms per tick per process;
 2. real time (nao_hal's 100 Hz wall timer) for ``--duration`` s of walking, with the overrides
@@ -12,6 +12,10 @@
    latency from the state a command is made on to the command, p50/p99 of each node's work per
    sample (the nodes' own TickTimer, from /diagnostics), CPU per tick, and the CPU time the
    hypervisor took from this VM (steal) meanwhile.
+
+``--single-process``: the same runs with every node in one process too (wpg_ros.runtime.container,
+with its in-process bus and with DDS between its nodes), and a table of the modes side by side.
+CPU per tick is summed over the suite's processes (the probe of this process not counted).
 
 Targets (issue 4): zero missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms
 after the goal, on a 2-core machine. The machine is shared: the load average is printed.
@@ -46,7 +50,13 @@ def _steal_s() -> float:
 
 
 def run(
-    realtime: bool, goal, duration: float, samples: int, normal_scheduler: bool = False
+    realtime: bool,
+    goal,
+    duration: float,
+    samples: int,
+    normal_scheduler: bool = False,
+    single_process: bool = False,
+    bus: bool = True,
 ) -> dict:
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.pipeline import sample_index
@@ -81,6 +91,8 @@ def run(
             },
             realtime=realtime,
             node_params=plain,
+            single_process=single_process,
+            bus=bus,
         )
         lead = (
             int(realtime_overrides().get("preview_controller", {}).get("command_lead", 0))
@@ -167,6 +179,7 @@ def run(
         out["cpu_ms_per_tick"] = {
             p.name: 1e3 * (_cpu(p.pid) - c0[p.name]) / max(ticks, 1) for p in procs.processes
         }
+        out["cpu_ms_per_tick_total"] = sum(out["cpu_ms_per_tick"].values())
         ks = [k for k in range(k0, max(cmd_t)) if k in cmd_t]
         missed = sum(1 for k in ks if k + 1 in state_t and cmd_t[k] > state_t[k + 1])
         absent = sum(1 for k in range(k0, max(cmd_t)) if k not in cmd_t)
@@ -219,10 +232,29 @@ def report(label: str, r: dict) -> None:
         )
     )
     print(
-        "  CPU per tick: "
-        + ", ".join(f"{n} {v:.1f} ms" for n, v in r["cpu_ms_per_tick"].items())
+        f"  CPU per tick {r['cpu_ms_per_tick_total']:.2f} ms over {len(r['cpu_ms_per_tick'])} "
+        "processes: "
+        + ", ".join(f"{n} {v:.2f} ms" for n, v in r["cpu_ms_per_tick"].items())
         + f"; CPU stolen by the hypervisor {r['steal_ms_per_s']:.0f} ms/s"
     )
+
+
+def side_by_side(results: dict[str, dict[str, dict]]) -> None:
+    """One line per mode and run: CPU per tick summed over the processes, missed deadlines,
+    the largest node p99."""
+    print("== side by side (CPU ms per 10 ms tick, summed over the processes)")
+    print(
+        f"  {'mode':34s} {'run':10s} {'procs':>5s} {'CPU/tick':>9s} {'missed':>7s} "
+        f"{'ticks':>6s} {'node p99 max':>13s}"
+    )
+    for mode, runs in results.items():
+        for what, r in runs.items():
+            p99 = max((v["tick_ms_p99"] for v in r["node_tick_ms"].values()), default=float("nan"))
+            print(
+                f"  {mode:34s} {what:10s} {len(r['cpu_ms_per_tick']):5d} "
+                f"{r['cpu_ms_per_tick_total']:6.2f} ms {r['missed_deadlines']:7d} "
+                f"{r['ticks']:6d} {p99:10.2f} ms"
+            )
 
 
 def main() -> int:
@@ -235,17 +267,33 @@ def main() -> int:
         action="store_true",
         help="real time without the SCHED_FIFO priorities of params/nodes.yaml",
     )
+    parser.add_argument(
+        "--single-process",
+        action="store_true",
+        help="also every node in one process (wpg_ros.runtime.container): with its in-process "
+        "bus, and with DDS between its nodes (--no-bus); all modes side by side",
+    )
     opts = parser.parse_args()
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
-    report("lock-step", run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples))
+    modes = {"separate processes": {}}
+    if opts.single_process:
+        modes["single process, in-process bus"] = {"single_process": True}
+        modes["single process, DDS hand-off"] = {"single_process": True, "bus": False}
+    results: dict[str, dict[str, dict]] = {m: {} for m in modes}
+    for mode, kw in modes.items():
+        r = run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples, **kw)
+        results[mode]["lock-step"] = r
+        report(f"lock-step, {mode}", r)
     if not opts.skip_realtime:
         # ~60 s of walking: 0.05 m per step
         goal = (0.05 * opts.duration / 0.7, 0.05, 0.0)
         sched = "normal scheduler" if opts.normal_scheduler else "SCHED_FIFO"
-        report(
-            f"real time, {opts.duration:.0f} s, {sched}",
-            run(True, goal, opts.duration, 0, opts.normal_scheduler),
-        )
+        for mode, kw in modes.items():
+            r = run(True, goal, opts.duration, 0, opts.normal_scheduler, **kw)
+            results[mode]["real time"] = r
+            report(f"real time, {opts.duration:.0f} s, {sched}, {mode}", r)
+    if len(modes) > 1:
+        side_by_side(results)
     print("targets: 0 missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms")
     return 0
 

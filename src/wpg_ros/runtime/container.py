@@ -13,8 +13,11 @@ of the container subscribe is handed to their callbacks directly, as the same CD
 (``raw=True`` subscriptions get them as they are; a message subscription gets its own
 deserialized copy), without DDS. The publisher still publishes on DDS whenever a subscriber
 outside the container is matched (the recorder, RViz, a probe), so the graph looks the same
-from outside. Deliveries are queued and run by the executor after the callback that published
-them (never nested inside it), in publication order. Transient-local publishers keep their last
+from outside; a shallow transient-local topic (``/wpg/footsteps``) always, for a viewer that
+subscribes later. (A per-sample pipeline stream is transient local with depth 1000: an outside
+reader matched after a sample went out does not get it from the container.) Deliveries are
+queued and run by the executor after the callback that published them (never nested inside
+it), in publication order. Transient-local publishers keep their last
 ``depth`` messages for a local subscription made later, as DDS would.
 
 On a topic that a node of the container publishes, its nodes' subscriptions take their messages
@@ -51,6 +54,8 @@ from rclpy.subscription import Subscription
 from wpg_ros.runtime.executor import LeanExecutor, StopSignals
 
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
+#: a transient-local publisher this shallow is a state topic: always published on DDS too
+LATCHED_DEPTH = 10
 
 
 class InProcessBus:
@@ -71,13 +76,18 @@ class InProcessBus:
     def add_publisher(self, pub) -> None:
         topic = pub.topic_name
         self.publishers[topic].append(pub)
-        latched = pub.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        qos = pub.qos_profile
+        latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         if latched:
-            self._latched.setdefault(topic, collections.deque(maxlen=max(pub.qos_profile.depth, 1)))
+            self._latched.setdefault(topic, collections.deque(maxlen=max(qos.depth, 1)))
+        # a state topic (/wpg/footsteps, transient local, shallow) always goes on DDS too, for
+        # a viewer that subscribes later; a deep one (the per-sample pipeline streams) only
+        # when someone outside listens
+        always = latched and qos.depth <= LATCHED_DEPTH
         dds_publish = pub.publish  # the bound method of rclpy's Publisher
 
         def publish(msg) -> None:
-            self.publish(pub, topic, dds_publish, msg, latched)
+            self.publish(pub, topic, dds_publish, msg, latched, always)
 
         pub.publish = publish  # (an instance attribute: every caller goes through the bus)
 
@@ -99,7 +109,7 @@ class InProcessBus:
         return bool(self.publishers.get(sub.topic_name))
 
     # -- publishing -------------------------------------------------------------------------------
-    def publish(self, pub, topic: str, dds_publish, msg, latched: bool) -> None:
+    def publish(self, pub, topic: str, dds_publish, msg, latched: bool, always: bool) -> None:
         subs = self.subscriptions.get(topic)
         if subs or latched:
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
@@ -110,8 +120,8 @@ class InProcessBus:
                 if self._wake is not None and threading.get_ident() != self._owner:
                     self._wake()
         # on DDS when someone outside the container listens (the container's own readers of the
-        # topic are matched too), and always when latched (for a late subscriber outside)
-        if latched or pub.get_subscription_count() > len(subs or ()):
+        # topic are matched too)
+        if always or pub.get_subscription_count() > len(subs or ()):
             dds_publish(msg)
             self.dds_published += 1
 

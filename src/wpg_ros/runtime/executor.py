@@ -41,11 +41,13 @@ import threading
 import time
 from collections.abc import Callable
 
+from rclpy.event_handler import QoSSubscriptionEventType
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
+_MATCHED = QoSSubscriptionEventType.RCL_SUBSCRIPTION_MATCHED
 
 
 class _Entities:
@@ -56,11 +58,21 @@ class _Entities:
         self.waitables = []
         for node in nodes:
             self.timers += list(node.timers)
-            self.subs += [s for s in node.subscriptions if waited is None or waited(s)]
+            subs = list(node.subscriptions)
+            self.subs += [s for s in subs if waited is None or waited(s)]
+            # a subscription left out: its default QoS-event handlers too (Fast DDS wakes a
+            # wait on them at every message its reader gets); a `matched` callback stays
+            skip = {
+                id(h)
+                for s in subs
+                if waited is not None and not waited(s)
+                for h in s.event_handlers
+                if h.event_type != _MATCHED
+            }
             self.guards += list(node.guards)
             self.clients += list(node.clients)
             self.services += list(node.services)
-            self.waitables += list(node.waitables)
+            self.waitables += [w for w in node.waitables if id(w) not in skip]
         n_events = n_subs = n_guards = n_timers = n_clients = n_services = 0
         for w in self.waitables:
             c = w.get_num_entities()
