@@ -21,8 +21,8 @@ it), in publication order. Transient-local publishers keep their last
 ``depth`` messages for a local subscription made later, as DDS would.
 
 On a topic that a node of the container publishes, its nodes' subscriptions take their messages
-only from the bus: their DDS readers stay (the graph, the matched events: nao_hal's
-one-commander check still sees a foreign /joint_commands publisher) but are not waited on, so a
+only from the bus: their DDS readers stay (on the graph) but are neither waited on nor their
+QoS events (so nao_hal's ``matched`` callback, its one-commander check, does not run), so a
 message from outside on such a topic is not taken. Topics that no container node publishes (the
 inputs: /goal_pose, /landmark, /cmd_vel, ...) come over DDS as usual.
 

@@ -41,13 +41,11 @@ import threading
 import time
 from collections.abc import Callable
 
-from rclpy.event_handler import QoSSubscriptionEventType
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
-_MATCHED = QoSSubscriptionEventType.RCL_SUBSCRIPTION_MATCHED
 
 
 class _Entities:
@@ -60,14 +58,14 @@ class _Entities:
             self.timers += list(node.timers)
             subs = list(node.subscriptions)
             self.subs += [s for s in subs if waited is None or waited(s)]
-            # a subscription left out: its default QoS-event handlers too (Fast DDS wakes a
-            # wait on them at every message its reader gets); a `matched` callback stays
+            # a subscription left out: its QoS-event handlers too (a wait on the event of a
+            # reader whose data is never taken returned ~40 times a tick: 10 -> 4 ms of CPU per
+            # tick, bench/ros.py; so nao_hal's `matched` callback does not run in a container)
             skip = {
                 id(h)
                 for s in subs
                 if waited is not None and not waited(s)
                 for h in s.event_handlers
-                if h.event_type != _MATCHED
             }
             self.guards += list(node.guards)
             self.clients += list(node.clients)
