@@ -12,6 +12,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 BINARY = bytes([0xB7, 0x00, 0xFF, 0xFE, 0x80]) * 60
 
 

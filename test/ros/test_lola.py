@@ -35,6 +35,9 @@ from wpg_ros.hal.lola import (
     worst_margin,
 )
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 IDS = ["P0000073A07S94700012", "6.0.0", "P0000074A05S93M00061", "6.0.0"]
 
 

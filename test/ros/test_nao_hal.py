@@ -15,6 +15,9 @@ from wpg_ros.hal.backends import BackendError, KinematicBackend, make_backend
 from wpg_ros.hal.safety import SafetyFilter
 from wpg_testing.ros import ros_graph, start_hal
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 MODEL = NaoModel()
 T = 0.01
 J = JOINT_NAMES.index

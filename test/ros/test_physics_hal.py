@@ -11,6 +11,9 @@ from wpg_core.model import NaoModel  # noqa: E402
 from wpg_ros.hal.backends import make_backend  # noqa: E402
 from wpg_testing.ros import ros_graph, start_hal  # noqa: E402
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 _NAO = NaoModel()
 WEIGHT = _NAO.total_mass * _NAO.gravity  # N: the robot standing still on its FSRs
 

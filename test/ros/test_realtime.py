@@ -17,6 +17,9 @@ from wpg_msgs_py.convert import joint_state_cdr
 from wpg_ros.runtime.env import ros_environment
 from wpg_ros.runtime.launch import SUITE, realtime_overrides
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 
 @pytest.mark.parametrize("lead, delay", [(162, 50), (164, 50), (162, 1), (10, 40)])
 def test_preroll_is_spread_over_the_start_delay_and_ends_where_it_would(lead, delay):

@@ -20,6 +20,9 @@ from wpg_ros.runtime.parameters import load_params_section
 from wpg_ros.runtime.processes import ProcessError, ProcessGroup
 from wpg_testing.ros import HELPER_SCRIPT, HalDriver, Probe, ros_graph
 
+#: these tests start processes (nodes, wpg): the multi-process part of the suite
+pytestmark = pytest.mark.suite
+
 # --------------------------------------------------------------------------- env
 
 
