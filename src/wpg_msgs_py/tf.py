@@ -24,28 +24,18 @@ from collections.abc import Iterable
 from functools import lru_cache
 
 import numpy as np
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .cdr import Buffer, CdrError
+from .qos import LATCHED, STREAM, deep
 
 TF_TYPE = "tf2_msgs/msg/TFMessage"
 TF_TOPIC = "/tf"
 TF_STATIC_TOPIC = "/tf_static"
 
 #: tf2_ros's DynamicBroadcasterQoS: reliable, volatile, keep-last 100.
-TF_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
+TF_QOS = deep(STREAM, 100)
 #: tf2_ros's StaticBroadcasterQoS: reliable, transient local, keep-last 1 (latched).
-TF_STATIC_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+TF_STATIC_QOS = LATCHED
 
 _NS = 1_000_000_000
 _LE = b"\x00\x01\x00\x00"
