@@ -31,6 +31,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "test"))  # wpg_testing (as bench/ros.py)
+
+from wpg_testing.procs import alive, descendants  # noqa: E402
+
 WPG = str(ROOT / ".venv/bin/wpg")
 FLOOD_SCRIPT = ROOT / "test/suite/test_recording_integrity.py"  # its ``flood`` mode
 FLOOD_TOPICS = ("/wpg/zmp/reference", "/joint_states")
@@ -68,29 +72,6 @@ def random_stops(n: int, rng: random.Random, window: tuple[float, float]) -> lis
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def descendants(pid: int) -> set[int]:
-    parent_of = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                stat = Path(f"/proc/{entry}/stat").read_text()
-            except OSError:
-                continue
-            parent_of[int(entry)] = int(stat.rsplit(")", 1)[1].split()[1])
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {c for c, p in parent_of.items() if p in frontier} - found
-        found |= frontier
-    return found
-
-
-def alive(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def check_bag(path: Path) -> str:

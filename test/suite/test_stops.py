@@ -15,34 +15,9 @@ from pathlib import Path
 import pytest
 
 from wpg_testing import ROOT
+from wpg_testing.procs import alive, descendants
 
 WPG = str(ROOT / ".venv/bin/wpg")
-
-
-def children(pid: int) -> set[int]:
-    """Every live descendant of ``pid`` (from /proc)."""
-    parent_of = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                stat = Path(f"/proc/{entry}/stat").read_text()
-            except OSError:
-                continue
-            parent_of[int(entry)] = int(stat.rsplit(")", 1)[1].split()[1])
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {c for c, p in parent_of.items() if p in frontier} - found
-        found |= frontier
-    return found
-
-
-def alive(pid: int) -> bool:
-    """Running (a zombie waiting for its reaper counts as gone)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
 
 
 class Demo:
@@ -73,11 +48,11 @@ class Demo:
     def wait_for(self, predicate, timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
         while not predicate():
-            self.pids |= children(self.proc.pid)
+            self.pids |= descendants(self.proc.pid)
             assert self.proc.poll() is None, f"wpg demo ended before {what}:\n{self.text}"
             assert time.monotonic() < deadline, f"timed out waiting for {what}:\n{self.text}"
             time.sleep(0.05)
-        self.pids |= children(self.proc.pid)
+        self.pids |= descendants(self.proc.pid)
 
     def walking(self, samples: int = 100) -> bool:
         for line in self.lines:
@@ -124,7 +99,7 @@ def test_demo_interrupted_in_the_summary(tmp_path):
     # the summary starts once the recorder has finished run.mcap and every node has stopped
     demo.wait_for(lambda: (tmp_path / "d" / "run.mcap").is_file(), 240, "run.mcap")
     demo.wait_for(
-        lambda: not any(alive(p) for p in children(demo.proc.pid)), 30, "the nodes to stop"
+        lambda: not any(alive(p) for p in descendants(demo.proc.pid)), 30, "the nodes to stop"
     )
     os.kill(demo.proc.pid, signal.SIGINT)
     code = demo.finish()
@@ -145,7 +120,7 @@ def test_killed_launcher_leaves_no_process(tmp_path):
     finished run.mcap itself (no ``wpg bag recover`` needed)."""
     demo = Demo(tmp_path / "d")
     demo.wait_for(demo.walking, 180, "the walk")
-    pids = demo.pids | children(demo.proc.pid)
+    pids = demo.pids | descendants(demo.proc.pid)
     assert len(pids) >= 8  # 7 nodes and the recorder
     os.kill(demo.proc.pid, signal.SIGKILL)
     t0 = time.monotonic()
