@@ -114,6 +114,13 @@ def test_demo_interrupted_in_the_summary(tmp_path):
     _assert_bag_complete(tmp_path / "d")
 
 
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()[-120:]
+    except OSError:
+        return "?"
+
+
 def test_killed_launcher_leaves_no_process(tmp_path):
     """SIGKILL of ``wpg demo`` mid-walk: every process it started is gone within 2 s (each
     child gets SIGTERM from PR_SET_PDEATHSIG and stops at once), and the recorder has
@@ -129,9 +136,10 @@ def test_killed_launcher_leaves_no_process(tmp_path):
         time.sleep(0.02)
     left = [p for p in pids if alive(p)]
     gone_after = time.monotonic() - t0
+    names = {p: _cmdline(p) for p in left}
     for p in left:  # do not leave them to other tests
         os.kill(p, signal.SIGKILL)
-    assert not left, f"still running {gone_after:.1f} s after the launcher's SIGKILL: {left}"
+    assert not left, f"still running {gone_after:.1f} s after the launcher's SIGKILL: {names}"
     _assert_bag_complete(tmp_path / "d")
     # (its last log line is lost with the launcher that read its output; the complete
     # run.mcap and no run.mcap.tmp show that it finished the file itself)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Iterable
+from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
@@ -48,9 +49,13 @@ class Recorder(Node):
     ):
         super().__init__(node_name, **kwargs)
         self.topics = [t if isinstance(t, Topic) else lookup(t) for t in topics]
-        self.writer = McapRosWriter(out)
         self.counts = {t.name: 0 for t in self.topics}
         self.visual: LiveVisual | None = None
+        try:
+            self.writer = McapRosWriter(out)
+        except BaseException:  # stopped while it opened the file: leave nothing behind
+            Path(f"{out}.tmp").unlink(missing_ok=True)
+            raise
         try:
             if visual:  # the robot, its frames and markers, from what is recorded
                 from wpg_core.config import load_pattern_params

@@ -212,6 +212,7 @@ class Monitor:
         self.executor = LeanExecutor(context=context)
         self.executor.add_node(self.node)
         self.t_ns, self.pattern = t_ns, pattern
+        self.signals: LauncherSignals | None = None  # the launcher's, if it has them
         self.errors: list[str] = []
         self.warnings: list[str] = []
         self.planner_status = ""
@@ -250,7 +251,15 @@ class Monitor:
         )
 
     def spin(self, t: float = 0.02) -> None:
-        self.executor.spin_once(timeout_sec=t)
+        try:
+            self.executor.spin_once(timeout_sec=t)
+        except RuntimeError:
+            # a signal's Interrupted raised while pybind11 converts a message comes out as its
+            # "Unable to convert call argument" RuntimeError: it is the stop, not a fault
+            s = self.signals
+            if s is not None and s.signum is not None:
+                raise Interrupted(s.signum, s.phase) from None
+            raise
 
     def _on_diag(self, msg) -> None:
         from diagnostic_msgs.msg import DiagnosticStatus
@@ -436,6 +445,7 @@ def run_suite(
             ctx = Context()
             rclpy.init(context=ctx, domain_id=int(env["ROS_DOMAIN_ID"]))
             mon = Monitor(ctx, t_ns, pattern)
+            mon.signals = signals
             try:
                 say(
                     f"wpg demo: started {len(procs.processes)} processes (ROS_DOMAIN_ID="
