@@ -7,18 +7,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from wpg_ros.cli.main import main as wpg
-
-CONTRACT_KEYS = {
-    "samples",
-    "sample_time",
-    "compute_time_s",
-    "zmp_error_stage1",
-    "zmp_error_stage2",
-    "support_margin_min",
-    "joint_limit_violations",
-    "gaze_error_max_deg",
-    "foot_placement_error_max",
-}
+from wpg_testing import SUMMARY_KEYS
 
 
 def _table(tmp_path: Path, steps: str) -> Path:
@@ -49,7 +38,7 @@ def test_short_walk_writes_mcap_summary_and_plots(tmp_path, capsys):
     out = tmp_path / "run"
     assert wpg(["generate", "--footsteps", str(_table(tmp_path, steps)), "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert CONTRACT_KEYS <= set(summary)
+    assert SUMMARY_KEYS <= set(summary)
     assert summary["joint_limit_violations"] == 0
     assert {p.name for p in (out / "plots").iterdir()} >= {
         "x.png",

@@ -7,20 +7,9 @@ import subprocess
 import numpy as np
 
 from wpg_msgs_py.topics import CLOCK_TOPIC, TOPICS
-from wpg_testing import ROOT
+from wpg_testing import ROOT, SUMMARY_KEYS
 
 WPG = str(ROOT / ".venv/bin/wpg")
-KEYS = {
-    "samples",
-    "sample_time",
-    "compute_time_s",
-    "zmp_error_stage1",
-    "zmp_error_stage2",
-    "support_margin_min",
-    "joint_limit_violations",
-    "gaze_error_max_deg",
-    "foot_placement_error_max",
-}
 
 
 def _wpg(*args, timeout=60):
@@ -61,7 +50,7 @@ def test_demo_walks_to_the_goal_and_writes_outputs(goal_run):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "wrote" in proc.stdout and "walking" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
-    assert KEYS <= set(summary)
+    assert SUMMARY_KEYS <= set(summary)
     assert summary["joint_limit_violations"] == 0
     assert summary["samples"] > 300 and summary["foot_placement_error_max"] < 1e-3
     info = channel_info(out / "run.mcap")

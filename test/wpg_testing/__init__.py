@@ -14,3 +14,17 @@ from pathlib import Path
 
 #: the checkout (test/wpg_testing/__init__.py -> parents[2])
 ROOT = Path(__file__).resolve().parents[2]
+
+#: the keys summary.json must have at least (the contract's list, written here from it, not from
+#: the code: ``wpg generate`` and ``wpg demo`` are both checked against it)
+SUMMARY_KEYS = {
+    "samples",
+    "sample_time",
+    "compute_time_s",
+    "zmp_error_stage1",
+    "zmp_error_stage2",
+    "support_margin_min",
+    "joint_limit_violations",
+    "gaze_error_max_deg",
+    "foot_placement_error_max",
+}
