@@ -9,7 +9,7 @@ from wpg_testing import ROOT
 
 SRC = ROOT / "src"
 PACKAGES = ("wpg_core", "wpg_msgs_py", "wpg_ros")
-#: room -> the rooms it may import (itself included); the README's layout table
+#: room -> the rooms it may import (itself included); the layout table of docs/design.md
 ALLOWED = {
     "wpg_core": {"wpg_core"},
     "wpg_msgs_py": {"wpg_msgs_py", "wpg_core"},
