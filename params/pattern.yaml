@@ -3,11 +3,13 @@
 # override any top-level key of `timing` or `com_height` (e.g. t_ss, t_ds, z_c).
 
 sample_time: 0.01          # T (s), ch. 4
-com_height: 0.25           # z_c (m). The seed's ch. 4 uses 0.27, but in its own model (Appendix
+com_height: 0.26           # z_c (m). The seed's ch. 4 uses 0.27, but in its own model (Appendix
                            # E, params/nao.yaml) the CoM of NAO standing with straight legs is at
                            # 0.269 m: 0.27 needs straight knees (a singularity, sec. 2.5.6: "biped
-                           # robots work with their legs slightly bent") and raised arms. 0.25
-                           # keeps the knees bent (0.5-1.3 rad) through the walks.
+                           # robots work with their legs slightly bent") and raised arms. 0.26
+                           # with the torso upright (ik.torso_*) keeps the knees bent (0.57-1.4
+                           # rad) through the walks; at 0.25 the upright swing leg's ankle roll
+                           # reaches its 25 deg limit (the legs are shorter for the same sway)
 zmp_height: 0.0            # p_z (m), ch. 4: the floor
 
 preview:                   # Kajita's preview controller, eq. 2.137
@@ -22,14 +24,14 @@ preview:                   # Kajita's preview controller, eq. 2.137
                            # acceleration steps, eq. 3.17); R = 1e-6 spreads the correction over
                            # ~10 samples and leaves 11 mm of it (1e-7: 7 mm, 1e-8: 2.6 mm,
                            # 1e-9: 0.4 mm, linear prediction on the forward walk's error)
-  correction_inertia: 0.43 # kappa: its cart-table height is z_c (1 + kappa). The PIK moves the
-                           # CoM by rotating the body, so a CoM correction carries centroidal
-                           # angular momentum L_G = kappa M z_c c_dot, and its multibody ZMP
-                           # moves by c - z_c (1 + kappa) c_ddot / g (eq. 2.120 with L_G), not
+  correction_inertia: 0.30 # kappa: its cart-table height is z_c (1 + kappa). The PIK moves the
+                           # CoM partly by rotating the limbs, so a CoM correction carries
+                           # centroidal angular momentum L_G = kappa M z_c c_dot, and its multibody
+                           # ZMP moves by c - z_c (1 + kappa) c_ddot / g (eq. 2.120 with L_G), not
                            # the cart-table's c - z_c c_ddot / g: with kappa = 0 stage 2
-                           # overshoots by ~40 %. 0.43 = the PIK's own ratio at the still stance
-                           # (test_pattern.py derives it from the centroidal momentum matrix;
-                           # 0.41-0.47 along the forward walk)
+                           # overshoots by ~30 %. 0.30 = the PIK's own ratio at the upright still
+                           # stance (0.28 in x, 0.32 in y; test_pattern.py derives it from the
+                           # centroidal momentum matrix); 0.43 before the torso level
 
 timing:
   t_ss: 0.6                # single support (s), ch. 4
@@ -86,6 +88,14 @@ ik:
   tol_position: 1.0e-4     # CoM and feet position tolerance (m); target <= 1 mm
   tol_orientation: 1.0e-3  # feet orientation tolerance (rad, 0.06 deg); target <= 0.5 deg
   tol_gaze: 1.0e-3         # head yaw/pitch tolerance (rad); target <= 1 deg
+  tol_torso: 1.0e-3        # torso (base) roll/pitch tolerance (rad); target within 3 deg
+  torso_roll: 0.0          # the torso task's target (ours, not in the seed): the base's ZYX roll
+  torso_pitch: 0.0         # and pitch (rad), upright, ...
+  torso_roll_lean: 1.0     # ... leaning this many rad per metre of the CoM target's lateral
+                           # offset from the soles' midpoint over the support foot (~2.5 deg at
+                           # the 4.7 cm of the seed's walks; wpg_core.pattern.torso_target): held
+                           # exactly upright, the swing leg's ankle roll needs 26.7 deg, beyond
+                           # its 25 deg limit (then the QP cascade, > 2 s per sample)
   collision_security: 0.03 # d_s (m), eq. 3.9, ch. 4
   collision_influence: 0.04  # d_i (m), eq. 3.9, ch. 4
   collision_gain: 0.005    # xi of eq. 3.9 (m per step; not given in the seed): a pair may close

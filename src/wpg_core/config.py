@@ -148,6 +148,10 @@ class IKParams:
     tol_position: float = 1.0e-4
     tol_orientation: float = 1.0e-3
     tol_gaze: float = 1.0e-3
+    tol_torso: float = 1.0e-3
+    torso_roll: float = 0.0
+    torso_pitch: float = 0.0
+    torso_roll_lean: float = 0.0
     damping_scale: float = 0.01
     contact_height: float = 1.0e-3
     adaptive_damping: bool = True

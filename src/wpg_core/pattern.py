@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .config import PatternParams
+from .config import IKParams, PatternParams
 from .footsteps import FootstepPlan, FootstepTable, initial_stance, plan_from_table, validate_plan
 from .gaze import gaze_angles
 from .gaze_tracking import aim_points, head_ranges, stance_heading
@@ -111,6 +111,29 @@ def sole_pose(row: np.ndarray) -> pin.SE3:
     return pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
 
 
+def torso_target(params: IKParams, com: np.ndarray, feet) -> tuple[float, float]:
+    """The base's planned ZYX (roll, pitch): upright (``torso_roll``, ``torso_pitch``) leaning
+    ``torso_roll_lean`` rad per metre of the CoM target's lateral offset from the soles' midpoint
+    (in the frame of their mean heading) towards the side the CoM is on, i.e. the support foot.
+
+    Ours (the seed has no torso task): with the torso held exactly upright, the pelvis alone
+    carries the CoM over the support foot (the seed's walks put it ~4.7 cm of the 5.6 cm there)
+    and the swing leg's ankle roll needs 26.7 degrees at its widest, beyond its 25 degree limit;
+    leaning the torso ~2.5 degrees over the support foot moves part of the CoM and lifts the swing
+    hip (23 degrees, 2 to spare). The offset is a smooth function of the targets, as the CoM and
+    feet targets are.
+    """
+    if params.torso_roll_lean == 0.0:
+        return params.torso_roll, params.torso_pitch
+    right, left = feet["right"], feet["left"]
+    heading = math.atan2(
+        math.sin(right[3]) + math.sin(left[3]), math.cos(right[3]) + math.cos(left[3])
+    )
+    dx, dy = com[0] - 0.5 * (right[0] + left[0]), com[1] - 0.5 * (right[1] + left[1])
+    lateral = -math.sin(heading) * dx + math.cos(heading) * dy
+    return params.torso_roll - params.torso_roll_lean * lateral, params.torso_pitch
+
+
 class PikStream:
     """One PIK stage driven sample by sample: warm start from the previous solution, the gaze
     target (eq. 3.20) from the head position of that previous solution. The offline generator
@@ -141,11 +164,13 @@ class PikStream:
     ):
         head = self.ik.stack.frame_translation(self.q, self._head)
         yaw, pitch = gaze_angles(head, landmark)
+        com = np.asarray(com, dtype=float)
         targets = IKTargets(
-            com=np.asarray(com, dtype=float),
+            com=com,
             support_side=support,
             feet={side: self._sole(side, feet[side]) for side in SIDES},
             gaze=(float(yaw), float(pitch)),
+            torso=torso_target(self.ik.params, com, feet),
         )
         res = self.ik.solve(
             self.q, targets, steps=self.ik.params.sample_iterations, deadline=deadline

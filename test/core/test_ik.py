@@ -15,7 +15,7 @@ import pytest
 from wpg_core.config import IKParams
 from wpg_core.ik import IKTargets, PrioritizedIK, crouched_guess, initial_configuration
 from wpg_core.ik.collision import SelfCollision
-from wpg_core.ik.tasks import support_polygon
+from wpg_core.ik.tasks import ROWS, support_polygon
 from wpg_core.model import NaoModel
 
 SOLVERS = ("qp", "nullspace")
@@ -39,6 +39,8 @@ def fk(nao: NaoModel, q: np.ndarray) -> dict:
         "right": data.oMf[nao.frame_id["r_sole"]].copy(),
         "left": data.oMf[nao.frame_id["l_sole"]].copy(),
         "gaze": (np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1, 1))),
+        # base ZYX (roll, pitch): R = Rz(yaw) Ry(pitch) Rx(roll)
+        "torso": tuple(pin.rpy.matrixToRpy(pin.XYZQUATToSE3(q[:7]).rotation)[:2]),
     }
 
 
@@ -49,6 +51,7 @@ def targets_of(nao, q, support="right") -> IKTargets:
         support_side=support,
         feet={"right": v["right"], "left": v["left"]},
         gaze=v["gaze"],
+        torso=v["torso"],
     )
 
 
@@ -155,7 +158,8 @@ def test_warm_started_walk_like_sequence_takes_few_iterations(nao, stance, solve
             com=base.com + [0.0, -0.04 * shift, 0.0],
             support_side="right",
             feet={"right": base.feet["right"], "left": left},
-            gaze=(0.2 * np.sin(2 * np.pi * k / 60), 0.1),
+            gaze=(0.2 * np.sin(2 * np.pi * k / 60), base.gaze[1] + 0.1 * shift),
+            torso=base.torso,
         )
         res = ik.solve(q, t)
         q = res.q
@@ -176,6 +180,7 @@ def _walk_like_targets(base, k):
         support_side="right",
         feet={"right": base.feet["right"], "left": left},
         gaze=(base.gaze[0] + 0.1 * np.sin(2 * np.pi * k / 60), base.gaze[1]),
+        torso=base.torso,
     )
 
 
@@ -272,7 +277,7 @@ def test_lower_levels_never_change_the_higher_levels_step(nao, stance, solver, r
     ik = PrioritizedIK(nao, solver=solver, posture=stance)
     base = targets_of(nao, stance)
     com = base.com + [0.02, 0.01, -0.01]  # inside the support polygon throughout
-    ref = IKTargets(com, "right", base.feet, base.gaze)
+    ref = IKTargets(com, "right", base.feet, base.gaze, base.torso)
     x_ref = _step(ik, stance, ref)
     r_ref = ik.stack.A @ x_ref - ik.stack.e
     far = {
@@ -282,13 +287,14 @@ def test_lower_levels_never_change_the_higher_levels_step(nao, stance, solver, r
         ),
     }
     cases = [
-        (IKTargets(com, "right", far, base.gaze), slice(0, 9)),  # level 3 moved
-        (IKTargets(com, "right", base.feet, (1.5, -0.5)), slice(0, 15)),
-    ]  # level 4 moved
+        (IKTargets(com, "right", far, base.gaze, base.torso), ROWS["floating"].start),
+        (IKTargets(com, "right", base.feet, base.gaze, (0.3, -0.2)), ROWS["torso"].start),
+        (IKTargets(com, "right", base.feet, (1.5, -0.5), base.torso), ROWS["gaze"].start),
+    ]  # the floating foot's, the torso's, the gaze's level moved: the rows above it kept
     for t, kept in cases:
         x = _step(ik, stance, t)
         r = ik.stack.A @ x - ik.stack.e
-        assert np.allclose(r[kept], r_ref[kept], atol=1e-9)
+        assert np.allclose(r[:kept], r_ref[:kept], atol=1e-9)
         assert not np.allclose(x, x_ref, atol=1e-6)  # the lower level did act
     # level 1 alone: every lower level removed (zero rows, zero posture error)
     ik.stack.set_targets(ref)
@@ -363,14 +369,20 @@ def test_knee_stops_at_its_limit(nao, stance, solver):
     t = IKTargets(over_right, "right", {"right": base.feet["right"], "left": left}, base.gaze)
     knee = nao.q_index("LKneePitch")
     q = stance
-    lowest = np.inf
+    knees = []
     for res in iterates(ik, q, t, 60, gain=0.5):  # far target: the seed's cvG
         assert_within_limits(nao, res.q)  # never past the limit (0)
         q = res.q
-        lowest = min(lowest, q[knee])
-    # it comes to the limit and stays there (within 60 steps it reaches 0 exactly or, in some
-    # runs, stops 7 mrad short: the binding QP is not bit-reproducible run to run, see README)
-    assert lowest < 1e-2 and q[knee] < 0.01
+        knees.append(q[knee])
+    lowest = min(knees)
+    # it comes to the limit (within 60 steps it reaches 0 exactly or, in some runs, stops 7 mrad
+    # short: the binding QP is not bit-reproducible run to run, see README) and stays within one
+    # velocity step of it: on the straight, singular knee the torso level (3, sacrificed for the
+    # unreachable foot) pushes it back by at most v_max T, then the limit stops it again
+    assert lowest < 1e-2
+    v_step = nao.velocity_limit[nao.joint_index["LKneePitch"]] * ik.params.velocity_dt
+    reached = int(np.argmax(np.asarray(knees) < 1e-2))
+    assert max(knees[reached:]) <= v_step + 1e-9
     assert not ik.solve(q, t, gain=0.5).converged
     acc = accuracy(nao, q, t)  # levels 1-2 still met (strict priority)
     assert acc["com_mm"] <= 1.0 and acc["right_mm"] <= 1.0
@@ -532,3 +544,34 @@ def test_bad_support_side_is_refused(nao, stance):
         PrioritizedIK(nao).solve(stance, t)
     with pytest.raises(ValueError):
         PrioritizedIK(nao, solver="magic")
+
+
+def test_torso_rows_are_the_base_roll_pitch_derivative(nao, rng):
+    """The torso level's rows of A: d(roll, pitch)/dx of the base's ZYX angles, against central
+    finite differences of pinocchio's own matrixToRpy along each tangent direction (base tilted
+    and yawed, random joints), and its error = target - (roll, pitch)."""
+    ik = PrioritizedIK(nao, solver="qp")
+    rows = ROWS["torso"]
+    for _ in range(3):
+        q = pin.neutral(nao.model)
+        q[7:] = rng.uniform(0.5 * nao.lower, 0.5 * nao.upper)
+        rpy = rng.uniform([-0.3, -0.3, -np.pi], [0.3, 0.3, np.pi])
+        q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(rpy)).coeffs()
+        target = (0.05, -0.02)
+        t = targets_of(nao, q)
+        ik.stack.set_targets(IKTargets(t.com, "right", t.feet, t.gaze, target))
+        ik.stack.update(q, 1.0)
+        h = 1e-6
+        J = np.zeros((2, nao.model.nv))
+        for i in range(nao.model.nv):
+            dx = np.zeros(nao.model.nv)
+            dx[i] = h
+            plus = pin.rpy.matrixToRpy(
+                pin.XYZQUATToSE3(pin.integrate(nao.model, q, dx)[:7]).rotation
+            )
+            minus = pin.rpy.matrixToRpy(
+                pin.XYZQUATToSE3(pin.integrate(nao.model, q, -dx)[:7]).rotation
+            )
+            J[:, i] = (plus[:2] - minus[:2]) / (2 * h)
+        assert np.allclose(ik.stack.A[rows], J, atol=1e-7)
+        assert np.allclose(ik.stack.e[rows], np.subtract(target, rpy[:2]), atol=1e-12)

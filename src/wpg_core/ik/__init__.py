@@ -103,6 +103,8 @@ class IKTargets:
     support_side: str  # 'left' | 'right': priority-2 foot (Table 4-2)
     feet: dict[str, pin.SE3]  # sole poses, 'left' and 'right'
     gaze: tuple[float, float]  # head-frame ZYX (yaw, pitch), eq. 3.19
+    #: the base's ZYX (roll, pitch); None: ``IKParams.torso_roll`` and ``torso_pitch``
+    torso: tuple[float, float] | None = None
 
 
 @dataclass
@@ -273,20 +275,23 @@ class PrioritizedIK:
 
 
 def crouched_guess(nao: NaoModel, feet: dict[str, pin.SE3] | None = None) -> np.ndarray:
-    """A crouched q: knees 0.5 rad, hip and ankle pitch -0.25, arms down, elbows bent.
+    """A crouched q: knees 1.0 rad, hip and ankle pitch -0.5 (torso upright, near the stance at
+    z_c = 0.26 m), arms down and 0.6 rad out, elbows bent. (It is the posture reference of a
+    walk: with the arms closer in, the swing thigh of an upright walk closes on the forearm
+    within eq. 3.9's influence distance.)
 
     With ``feet``, the base is placed so that the soles' midpoint lies above the targets'
     midpoint, with their mean yaw, the soles on z = 0.
     """
     joints = np.zeros(nao.n_joints)
     for side in "RL":
-        joints[nao.joint_index[f"{side}HipPitch"]] = -0.25
-        joints[nao.joint_index[f"{side}KneePitch"]] = 0.5
-        joints[nao.joint_index[f"{side}AnklePitch"]] = -0.25
+        joints[nao.joint_index[f"{side}HipPitch"]] = -0.5
+        joints[nao.joint_index[f"{side}KneePitch"]] = 1.0
+        joints[nao.joint_index[f"{side}AnklePitch"]] = -0.5
     s = {"R": -1.0, "L": 1.0}
     for side in "RL":
         joints[nao.joint_index[f"{side}ShoulderPitch"]] = 1.4
-        joints[nao.joint_index[f"{side}ShoulderRoll"]] = 0.3 * s[side]
+        joints[nao.joint_index[f"{side}ShoulderRoll"]] = 0.6 * s[side]
         joints[nao.joint_index[f"{side}ElbowYaw"]] = -1.4 * s[side]
         joints[nao.joint_index[f"{side}ElbowRoll"]] = -0.5 * s[side]
     joints = np.clip(joints, nao.lower, nao.upper)

@@ -129,7 +129,7 @@ class CascadeQPSolver:
         self.deadline: float | None = None
         # one-pass path: [coupling rows; the 17 task rows] in a C buffer (M.T is Fortran), and
         # every work array of ``_fast_step`` with its views made once
-        from .tasks import N_TASK_ROWS, ROWS
+        from .tasks import GROUP_LEVEL, N_TASK_ROWS, ROWS
 
         self.k0 = k0 = 0 if coupling is None else len(coupling)
         nt = N_TASK_ROWS
@@ -144,10 +144,8 @@ class CascadeQPSolver:
         # R_ii^T blocks of L = R^T on the diagonal: upper triangle of R, level blocks only
         self._upper = np.triu(np.ones((nt, nt)))
         self._block_upper = self._upper * blockdiag
-        groups = np.array(
-            [[1, 0, 0, 0], [0, 1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
-            float,
-        )
+        nl = len(ROWS)  # task levels
+        groups = np.eye(nl)[GROUP_LEVEL]  # error group -> its level
         row_level = np.concatenate(
             [np.full(r.stop - r.start, b) for b, r in enumerate(ROWS.values())]
         )
@@ -160,10 +158,10 @@ class CascadeQPSolver:
         self._LbdT = np.zeros((nt, nt), order="F")
         self._rhs = np.zeros(nt)
         self._y = np.zeros((m, 1))
-        self._mask = np.zeros((m, 4))
+        self._mask = np.zeros((m, nl))
         for c, r in enumerate(ROWS.values()):
             self._mask[: k0 + r.stop, c] = 1.0
-        self._my = np.zeros((m, 4))
+        self._my = np.zeros((m, nl))
         self._Q = np.zeros((nv, nv), order="F")
         self._Q_task = self._Q[:, :m]  # range of M^T
         self._Q_null = self._Q[:, m:]  # null(M): the posture level's space
@@ -171,11 +169,11 @@ class CascadeQPSolver:
         self._BT = self._B.T
         self._G = np.zeros((nv - m, nv - m), order="F")
         self._G_diag = self._G.reshape(-1, order="F")[:: nv - m + 1]
-        self._X = np.zeros((nv, 5), order="F")  # x after levels 1..4 and posture
-        self._X4 = self._X[:, :4]
-        self._x4 = self._X[:, 3]
+        self._X = np.zeros((nv, nl + 1), order="F")  # x after each task level and posture
+        self._X4 = self._X[:, :nl]
+        self._x4 = self._X[:, nl - 1]
         self._x4_joints = self._x4[6:]
-        self._x = self._X[:, 4]
+        self._x = self._X[:, nl]
         self._X_joints = self._X[6:]
         self._X_below = self._X[:, 1:]  # after levels 2.. (collision: level 2)
         self._r_post = np.zeros(n_joints)

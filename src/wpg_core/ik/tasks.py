@@ -121,17 +121,27 @@ class Level:
     d: np.ndarray | None = None
 
 
-#: rows of the stacked equality tasks of Table 4-2 in ``TaskStack.A`` / ``TaskStack.e``
-ROWS = {"com": slice(0, 3), "support": slice(3, 9), "floating": slice(9, 15), "gaze": slice(15, 17)}
-N_TASK_ROWS = 17
-_NORM_GROUPS = np.array([0, 3, 6, 9, 12, 15])  # com, sup p, sup R, flo p, flo R, gaze
-ERROR_NAMES = (
-    "com",
-    "support_position",
-    "support_orientation",
-    "floating_position",
-    "floating_orientation",
-    "gaze",
+#: the equality task levels of Table 4-2 (plus the torso's), highest priority first, and their
+#: rows in ``TaskStack.A`` / ``TaskStack.e``
+LEVEL_ROWS = (("com", 3), ("support", 6), ("floating", 6), ("torso", 2), ("gaze", 2))
+ROWS: dict[str, slice] = {}
+for _name, _n in LEVEL_ROWS:
+    _start = sum(r.stop - r.start for r in ROWS.values())
+    ROWS[_name] = slice(_start, _start + _n)
+N_TASK_ROWS = sum(n for _, n in LEVEL_ROWS)
+#: the error groups (squared norms ``TaskStack._sq``): name, first row, level
+_GROUPS = []
+for _name, _ in LEVEL_ROWS:
+    _r = ROWS[_name]
+    if _r.stop - _r.start == 6:  # a foot: position, then orientation
+        _GROUPS += [(f"{_name}_position", _r.start), (f"{_name}_orientation", _r.start + 3)]
+    else:
+        _GROUPS.append((_name, _r.start))
+_NORM_GROUPS = np.array([start for _, start in _GROUPS])
+ERROR_NAMES = tuple(name for name, _ in _GROUPS)
+#: the level (index in ``LEVEL_ROWS``) of every error group
+GROUP_LEVEL = np.array(
+    [next(i for i, (n, _) in enumerate(LEVEL_ROWS) if g.startswith(n)) for g, _ in _GROUPS]
 )
 
 
@@ -140,11 +150,12 @@ class TaskStack:
 
     ``update(q, gain)`` runs the kinematics once per new q (``_kinematics``: one pinocchio
     ``computeJointJacobians`` pass, the 3 task frames, the CoM Jacobian, the collision
-    distances) and fills the stacked task Jacobian ``A`` (17 x nv: CoM, support foot, floating
-    foot, gaze) with its errors ``e`` and the posture error ``e_post``; ``box`` (the joint-limit
-    bounds on the joint part of x, eq. 3.5, divided by the integration gain so that q + gain x
-    stays inside) and ``total_error`` are made on first use. The inequality rows (balance,
-    collision) are computed on demand by ``inequalities()``, only by the solver that uses them.
+    distances) and fills the stacked task Jacobian ``A`` (19 x nv: CoM, support foot, floating
+    foot, torso, gaze) with its errors ``e`` and the posture error ``e_post``; ``box`` (the
+    joint-limit bounds on the joint part of x, eq. 3.5, divided by the integration gain so that
+    q + gain x stays inside) and ``total_error`` are made on first use. The inequality rows
+    (balance, collision) are computed on demand by ``inequalities()``, only by the solver that
+    uses them.
     """
 
     _fk_data: pin.Data  # made on first use by frame_translation
@@ -165,16 +176,20 @@ class TaskStack:
         self.A_post[:, 6:] = np.eye(self.nj)
         self.e_post = np.zeros(self.nj)
         p = params
-        tol = np.array(
-            [
-                p.tol_position,
-                p.tol_position,
-                p.tol_orientation,
-                p.tol_position,
-                p.tol_orientation,
-                p.tol_gaze,
-            ]
-        )
+        tol_of = {
+            "com": p.tol_position,
+            "support_position": p.tol_position,
+            "support_orientation": p.tol_orientation,
+            "floating_position": p.tol_position,
+            "floating_orientation": p.tol_orientation,
+            "torso": p.tol_torso,
+            "gaze": p.tol_gaze,
+        }
+        tol = np.array([tol_of[name] for name in ERROR_NAMES])
+        self._torso_des = (p.torso_roll, p.torso_pitch)
+        r = ROWS
+        self._r_sup, self._r_flo = r["support"], r["floating"]
+        self._r_torso, self._r_gaze = r["torso"], r["gaze"]
         self._tol2 = tol * tol
         self._tol2_scaled: dict[float, np.ndarray] = {}
         self._reach: dict[float, np.ndarray] = {}  # joint reach per velocity_dt (set_start)
@@ -187,6 +202,7 @@ class TaskStack:
         self._pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._E = np.zeros((2, 3))  # E^-1[:2] of the head, eq. 3.19
         self._E[0, 2] = 1.0
+        self._E_torso = np.zeros((2, 3))  # the torso's roll/pitch rows on omega (world)
         self._e2 = np.zeros(N_TASK_ROWS)
         self._kin_pass = 0  # count of kinematics passes
         # side -> ((pass, R_des bytes), log3 error)
@@ -256,12 +272,12 @@ class TaskStack:
         if q.tobytes() != self._q_kin:
             self._kinematics(q)
         A, e = self.A, self.e
-        A[3:9] = self._J[targets.support_side]  # feet in priority order
-        A[9:15] = self._J[self.floating_side]
+        A[self._r_sup] = self._J[targets.support_side]  # feet in priority order
+        A[self._r_flo] = self._J[self.floating_side]
         np.subtract(self._des[0][0], self._com, out=e[0:3])
         for row, side, (p_des, R_des) in (
-            (3, targets.support_side, self._des[1]),
-            (9, self.floating_side, self._des[2]),
+            (self._r_sup.start, targets.support_side, self._des[1]),
+            (self._r_flo.start, self.floating_side, self._des[2]),
         ):
             p, R = self._pose[side]
             np.subtract(p_des, p, out=e[row : row + 3])  # eq. 3.2, position
@@ -272,8 +288,14 @@ class TaskStack:
             e[row + 3 : row + 6] = cached[1]
         psi, theta = self._head
         gaze = targets.gaze
-        e[15] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
-        e[16] = gaze[1] - theta
+        g = self._r_gaze.start
+        e[g] = (gaze[0] - psi + math.pi) % (2.0 * math.pi) - math.pi
+        e[g + 1] = gaze[1] - theta
+        phi, theta_b = self._torso
+        t = self._r_torso.start
+        des = self._torso_des if targets.torso is None else targets.torso
+        e[t] = des[0] - phi
+        e[t + 1] = des[1] - theta_b
         if self.q_ref is not None:
             np.subtract(self.q_ref, q[7:], out=self.e_post)
             self.e_post *= self.params.posture_gain
@@ -307,7 +329,21 @@ class TaskStack:
         c, s, t = float(np.cos(psi)), float(np.sin(psi)), float(np.tan(theta))
         E = self._E
         E[0, 0], E[0, 1], E[1, 0], E[1, 1] = c * t, s * t, -s, c
-        np.dot(E, pin.getFrameJacobian(model, data, self.fid_head, LWA)[3:], out=A[15:17])
+        np.dot(E, pin.getFrameJacobian(model, data, self.fid_head, LWA)[3:], out=A[self._r_gaze])
+        # Torso: the base's ZYX roll phi and pitch theta, R_b = Rz(psi) Ry(theta) Rx(phi), with
+        # the analytical-Jacobian rows on the world angular velocity omega = R_b v[3:6]
+        # (pinocchio's free-flyer twist is in the base frame):
+        # phi_dot = (c_psi omega_x + s_psi omega_y) / c_theta, theta_dot = -s_psi omega_x +
+        # c_psi omega_y. Independent of the yaw, which no task holds.
+        Rb = data.oMi[1].rotation
+        (b11, _, _), (b21, _, _), (b31, b32, b33) = Rb.tolist()
+        psi_b = math.atan2(b21, b11)
+        theta_b = math.atan2(-b31, math.hypot(b32, b33))
+        self._torso = (math.atan2(b32, b33), theta_b)
+        cb, sb, ct = math.cos(psi_b), math.sin(psi_b), math.cos(theta_b)
+        Et = self._E_torso
+        Et[0, 0], Et[0, 1], Et[1, 0], Et[1, 1] = cb / ct, sb / ct, -sb, cb
+        A[self._r_torso, 3:6] = Et @ Rb
         if self.collision is not None:
             self.min_distance = self.collision.update(data)  # all pairs, coal
         self._q_kin = q.tobytes()
