@@ -26,6 +26,7 @@ wpg_demo:
       head_tracker: {sched_priority: 20}
       zmp_estimator: {sched_priority: 20}
       footstep_planner: {sched_priority: 0}   # its A* worker thread stays under the normal scheduler
+      stabilizer: {sched_priority: 25}        # closed loop: the last link of the tick's chain
 footstep_planner:
   ros__parameters:
     use_sim_time: false
@@ -73,6 +74,21 @@ pik_stage2:
     accept_position: 1.0e-3  # a non-converged IK result is still used if every task error is
     accept_orientation: 0.0087  # below these (m, rad, rad: the accuracy targets 1 mm, 0.5 deg,
     accept_gaze: 0.0175      # 1 deg); otherwise: fault, hold the last safe posture
+    output_topic: /joint_commands  # wpg demo --closed-loop: /wpg/joint_commands/feedforward
+                             # (the stabilizer node then publishes /joint_commands)
+# stabilizer: closed loop only (wpg demo --closed-loop): pik_stage2's feed-forward corrected
+# from the sensors (wpg_core.stabilizer, its parameters in params/stabilizer.yaml) onto
+# /joint_commands, every tick.
+stabilizer:
+  ros__parameters:
+    use_sim_time: false
+    pattern_params: ""
+    model_params: ""
+    stabilizer_params: ""    # stabilizer YAML; "" = params/stabilizer.yaml (enabled: false: the
+                             # feed-forward, bit for bit)
+    sensor_timeout: 0.05     # s of sample time without a reading of /joint_states, /wpg/fsr or
+                             # /imu: that sensor is missing -> ERROR, fall back to feed-forward
+    sensor_wait: 0.005       # s (wall) a tick waits for a late reading once its first came
 zmp_estimator:
   ros__parameters:
     use_sim_time: false
@@ -123,6 +139,10 @@ descriptors:
     accept_position: {description: "a non-converged IK result is used if its position errors are below this (m)", range: [0.0, 1.0]}
     accept_orientation: {description: "... and its orientation errors below this (rad)", range: [0.0, 3.15]}
     accept_gaze: {description: "... and its gaze error below this (rad)", range: [0.0, 3.15]}
+    output_topic: {description: "stage 2: where the joint commands go (closed loop: the stabilizer's input)", choices: [/joint_commands, /wpg/joint_commands/feedforward]}
+    stabilizer_params: {description: "stabilizer parameter YAML; '' = params/stabilizer.yaml"}
+    sensor_timeout: {description: "s of sample time without a sensor reading: missing, fall back to feed-forward", range: [0.001, 10.0]}
+    sensor_wait: {description: "s (wall) a tick waits for a late sensor reading once its first came", range: [0.0, 1.0]}
     angular_speed: {description: "how fast the aim turns to a new landmark, seen from the head (rad/s)", range: [1.0e-6, 100.0]}
     head_height: {description: "approximate height of the head frame above the floor (m)", range: [0.0, 2.0]}
     range_margin: {description: "margin kept inside the HeadYaw/HeadPitch limits (rad)", range: [0.0, 1.0]}

@@ -157,6 +157,14 @@ OBSTACLES = Topic(
     LATCHED,
     "obstacles on the floor: CYLINDER markers (circles), LINE_STRIP (convex polygons)",
 )
+#: Closed loop (wpg demo --closed-loop): pik_stage2's commands go here (its ``output_topic``),
+#: the stabilizer corrects them onto /joint_commands.
+JOINT_COMMANDS_FEEDFORWARD = Topic(
+    "/wpg/joint_commands/feedforward",
+    JointState,
+    PIPELINE,
+    "the feed-forward joint commands of pik_stage2, corrected by the stabilizer (closed loop)",
+)
 INTERNAL_TOPICS: tuple[Topic, ...] = (
     STAGE1_TASKS,
     STAGE2_TASKS,
@@ -166,6 +174,7 @@ INTERNAL_TOPICS: tuple[Topic, ...] = (
     ZMP_REAL_STAGE1,
     ZMP_MEASURED,
     OBSTACLES,
+    JOINT_COMMANDS_FEEDFORWARD,
 )
 
 # What nao_hal measures beyond the joints, when its backend has the sensors (MuJoCo, a robot).
@@ -181,6 +190,42 @@ FOOT_WRENCH = {
 }
 IMU = Topic("/imu", Imu, STREAM, "torso IMU")
 SENSOR_TOPICS: tuple[Topic, ...] = (FSR, *FOOT_WRENCH.values(), IMU)
+
+# What the stabilizer node publishes every tick beside /joint_commands (stamp: the command's
+# sample, as wpg simulate's sim.mcap; z = 0 for the planar points).
+STAB_ZMP_COMMAND = Topic(
+    "/wpg/stabilizer/zmp_command", PointStamped, STREAM, "ZMP command p_cmd of the DCM feedback"
+)
+STAB_ZMP_MEASURED = Topic(
+    "/wpg/stabilizer/zmp_measured",
+    PointStamped,
+    STREAM,
+    "the stabilizer's FSR ZMP at its estimated soles (eqs. 2.112-2.115)",
+)
+STAB_DCM = Topic("/wpg/stabilizer/dcm", PointStamped, STREAM, "measured DCM (capture point) xi")
+STAB_DCM_REFERENCE = Topic(
+    "/wpg/stabilizer/dcm_reference", PointStamped, STREAM, "the plan's DCM xi_ref"
+)
+STAB_BASE_ESTIMATE = Topic(
+    "/wpg/stabilizer/base_estimate",
+    PoseStamped,
+    STREAM,
+    "base pose estimated from the IMU and the support foot's kinematics",
+)
+STAB_ANKLE = Topic(
+    "/wpg/stabilizer/ankle",
+    JointState,
+    STREAM,
+    "ankle corrections (rad) added to the feed-forward: RAnklePitch RAnkleRoll LAnklePitch ...",
+)
+STABILIZER_TOPICS: tuple[Topic, ...] = (
+    STAB_ZMP_COMMAND,
+    STAB_ZMP_MEASURED,
+    STAB_DCM,
+    STAB_DCM_REFERENCE,
+    STAB_BASE_ESTIMATE,
+    STAB_ANKLE,
+)
 
 
 # What a viewer needs to draw the robot (Foxglove, RViz): written into every recording;
@@ -206,7 +251,8 @@ PLAN_MARKERS = Topic(
 VISUAL_TOPICS: tuple[Topic, ...] = (ROBOT_DESCRIPTION, MARKERS, PLAN_MARKERS)
 
 BY_NAME: dict[str, Topic] = {
-    t.name: t for t in (*TOPICS, *INTERNAL_TOPICS, *SENSOR_TOPICS, *VISUAL_TOPICS)
+    t.name: t
+    for t in (*TOPICS, *INTERNAL_TOPICS, *SENSOR_TOPICS, *STABILIZER_TOPICS, *VISUAL_TOPICS)
 }
 
 

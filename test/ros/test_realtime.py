@@ -15,7 +15,7 @@ from rclpy.parameter import Parameter
 from wpg_core.online import PREROLL_SETTLE_TICKS, stage1_frontier
 from wpg_msgs_py.convert import joint_state_cdr
 from wpg_ros.runtime.env import ros_environment
-from wpg_ros.runtime.launch import SUITE, realtime_overrides
+from wpg_ros.runtime.launch import CLOSED_LOOP_NODES, SUITE, realtime_overrides
 
 #: these tests start processes (nodes, wpg): the multi-process part of the suite
 pytestmark = pytest.mark.suite
@@ -40,14 +40,15 @@ def test_preroll_is_spread_over_the_start_delay_and_ends_where_it_would(lead, de
 
 def test_realtime_overrides_put_the_tick_chain_first():
     rt = realtime_overrides()
-    assert set(rt) <= set(SUITE)
-    prio = {n: int(rt.get(n, {}).get("sched_priority", 0)) for n in SUITE}
+    assert set(rt) <= {*SUITE, *CLOSED_LOOP_NODES}
+    prio = {n: int(rt.get(n, {}).get("sched_priority", 0)) for n in rt}
     # the HAL, then the chain of a tick (preview -> stage-2 PIK), then the stage-1 chain
     assert prio["nao_hal"] > prio["preview_controller"] == prio["pik_stage2"]
     assert all(
         0 < prio[n] < prio["pik_stage2"] for n in ("pik_stage1", "head_tracker", "zmp_estimator")
     )
     assert prio["footstep_planner"] == 0  # its A* worker must not hog a core
+    assert prio["stabilizer"] == prio["pik_stage2"]  # closed loop: the chain's last link
     assert rt["preview_controller"]["start_delay_ticks"] > 0
 
 

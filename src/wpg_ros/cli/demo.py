@@ -6,6 +6,10 @@ obstacle file, the backend) before starting anything, then runs the walk with th
 robot stands still, record, stop every process) and prints the summary
 (:func:`wpg_ros.recording.summary.demo_text`).
 
+``--closed-loop`` (default ``--open-loop``): the stabilizer node corrects pik_stage2's
+feed-forward from the robot's sensors (``--stabilizer FILE``, default params/stabilizer.yaml);
+it needs a backend with sensors (``--backend mujoco`` or ``lola``).
+
 SIGINT (Ctrl-C) and SIGTERM stop it in any phase (:class:`wpg_ros.runtime.launch.LauncherSignals`):
 the recorder is stopped first and finishes run.mcap (a ``run.mcap.tmp`` left by a recorder that
 could not is recovered), every process is stopped, and the command prints ``wpg demo: stopped
@@ -151,6 +155,7 @@ def _run_demo(args, signals) -> int:
             BACKENDS["mujoco"]()
         except BackendError:
             raise CliError("--backend mujoco: the mujoco backend is not available") from None
+    stabilizer_params = _check_loop(args)
     obstacles = None
     if args.obstacles:
         from wpg_core.config import ParamsError, read_yaml
@@ -208,6 +213,8 @@ def _run_demo(args, signals) -> int:
             signals=signals,
             foxglove_port=args.foxglove_port if args.foxglove else None,
             single_process=args.single_process,
+            closed_loop=args.closed_loop,
+            stabilizer_params=stabilizer_params,
         )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
@@ -218,6 +225,27 @@ def _run_demo(args, signals) -> int:
         signals.phase = "video"
         _write_video(out)
     return 0
+
+
+def _check_loop(args):
+    """The stabilizer YAML of a closed-loop run (checked now, one line), or None."""
+    from wpg_ros.cli.errors import CliError
+
+    if not args.closed_loop:
+        if args.stabilizer:
+            raise CliError("--stabilizer: only with --closed-loop")
+        return None
+    if args.backend == "kinematic":
+        raise CliError(
+            "--closed-loop: the kinematic backend has no sensors; use --backend mujoco or lola"
+        )
+    from wpg_core.stabilizer import StabilizerParamsError, load_stabilizer_params
+
+    try:
+        load_stabilizer_params(args.stabilizer)
+    except StabilizerParamsError as exc:
+        raise CliError(f"--stabilizer: {exc}") from None
+    return str(Path(args.stabilizer).resolve()) if args.stabilizer else None
 
 
 def _write_video(out: Path) -> None:
@@ -269,6 +297,26 @@ def add_parser(sub) -> None:
         help="s of velocity walking before the zero twist that stops it",
     )
     p.add_argument("--backend", choices=("kinematic", "mujoco", "lola"), default="kinematic")
+    loop = p.add_mutually_exclusive_group()
+    loop.add_argument(
+        "--closed-loop",
+        dest="closed_loop",
+        action="store_true",
+        help="the stabilizer node corrects the feed-forward from the FSRs, IMU and joints "
+        "(needs --backend mujoco or lola)",
+    )
+    loop.add_argument(
+        "--open-loop",
+        dest="closed_loop",
+        action="store_false",
+        help="the feed-forward pattern as it is (the default)",
+    )
+    p.add_argument(
+        "--stabilizer",
+        default=None,
+        metavar="FILE",
+        help="--closed-loop: stabilizer parameters YAML (default params/stabilizer.yaml)",
+    )
     p.add_argument(
         "--lola-socket",
         default="/tmp/robocup",

@@ -1,7 +1,9 @@
 """pik_solver: one prioritized-IK stage (wpg_core.pattern.PikStream) sample by sample.
 
 ``stage`` 1: ``/wpg/stage1/tasks`` -> ``/wpg/stage1/joint_positions`` + ``/wpg/stage1/base_pose``;
-``stage`` 2: ``/wpg/stage2/tasks`` -> ``/joint_commands`` + ``/wpg/base_pose`` (contract). The gaze
+``stage`` 2: ``/wpg/stage2/tasks`` -> ``/joint_commands`` + ``/wpg/base_pose`` (contract;
+``output_topic`` ``/wpg/joint_commands/feedforward`` in closed loop, where the stabilizer node
+makes /joint_commands of them). The gaze
 target of sample j comes from ``/wpg/gaze/target`` (head_tracker) with the same stamp; a task
 waits for it. Both stages start from the same still stance
 (:func:`wpg_core.pattern.start_configuration` of the initial soles, gaze at the default
@@ -41,6 +43,7 @@ from wpg_msgs_py.topics import (
     DIAGNOSTICS,
     GAZE_TARGET,
     JOINT_COMMANDS,
+    JOINT_COMMANDS_FEEDFORWARD,
     STAGE1_BASE,
     STAGE1_JOINTS,
     STAGE1_TASKS,
@@ -78,7 +81,8 @@ class PikSolverNode(WpgNode):
             self.pub_base = self.publisher(STAGE1_BASE)
             self.subscription(STAGE1_TASKS, self._on_tasks, raw=True)
         else:
-            self.pub_q = self.publisher(JOINT_COMMANDS, deep_history=True)
+            out = {t.name: t for t in (JOINT_COMMANDS, JOINT_COMMANDS_FEEDFORWARD)}
+            self.pub_q = self.publisher(out[p["output_topic"]], deep_history=True)
             self.pub_base = self.publisher(BASE_POSE, deep_history=True)
             self.subscription(STAGE2_TASKS, self._on_tasks, raw=True)
             self.subscription(DIAGNOSTICS, self._on_diagnostics)

@@ -13,6 +13,11 @@ Node graph (topics in docs/interfaces.md)::
         ─► /wpg/stage2/tasks ─► pik_stage2 ─► /joint_commands, /wpg/base_pose ─► nao_hal
                                                         └─► zmp_estimator ─► /wpg/zmp/real
     nao_hal ─► /joint_states, /clock (lock-step: tick k+1 after the command of tick k)
+
+Closed loop (``closed_loop=True``, ``wpg demo --closed-loop``; a backend with sensors)::
+
+    pik_stage2 ─► /wpg/joint_commands/feedforward, /wpg/base_pose ─► stabilizer ─► /joint_commands
+    nao_hal ─► /joint_states, /wpg/fsr, /imu ─► stabilizer ◄─ /wpg/zmp/preview, /wpg/footsteps
 """
 
 from __future__ import annotations
@@ -38,12 +43,40 @@ NODES: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "pik_stage1": ("wpg_ros.nodes.pik_solver", "PikSolverNode", ("--stage", "1")),
     "pik_stage2": ("wpg_ros.nodes.pik_solver", "PikSolverNode", ("--stage", "2")),
     "preview_controller": ("wpg_ros.nodes.preview_controller", "PreviewControllerNode", ()),
+    "stabilizer": ("wpg_ros.nodes.stabilizer", "StabilizerNode", ()),
 }
-SUITE = tuple(NODES)
+#: started only in closed loop
+CLOSED_LOOP_NODES = ("stabilizer",)
+#: the open-loop suite (what start_suite starts by default)
+SUITE = tuple(n for n in NODES if n not in CLOSED_LOOP_NODES)
 
 SETTLE_SAMPLES = 30  # after the plan's end: the CoM must be still for this many samples
 STILL_SPEED = 1e-4  # m/s
 RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
+#: what a closed-loop run also records (the feed-forward, the stabilizer's topics, the sensors)
+RECORD_CLOSED_LOOP = (
+    "/wpg/joint_commands/feedforward",
+    "/wpg/stabilizer/zmp_command",
+    "/wpg/stabilizer/zmp_measured",
+    "/wpg/stabilizer/dcm",
+    "/wpg/stabilizer/dcm_reference",
+    "/wpg/stabilizer/base_estimate",
+    "/wpg/stabilizer/ankle",
+    "/wpg/fsr",
+    "/imu",
+)
+
+
+def closed_loop_params(stabilizer_params=None) -> dict[str, dict]:
+    """The ``-p`` overrides that put the stabilizer in the loop: pik_stage2's commands become
+    its feed-forward input; ``stabilizer_params``: its YAML (None: params/stabilizer.yaml)."""
+    from wpg_msgs_py.topics import JOINT_COMMANDS_FEEDFORWARD
+
+    stab = {"stabilizer_params": str(stabilizer_params)} if stabilizer_params else {}
+    return {
+        "pik_stage2": {"output_topic": JOINT_COMMANDS_FEEDFORWARD.name},
+        "stabilizer": stab,
+    }
 
 
 class DemoError(RuntimeError):
@@ -154,15 +187,19 @@ def start_suite(
     realtime: bool = False,
     single_process: bool = False,
     bus: bool = True,
+    closed_loop: bool = False,
 ) -> list[str]:
     """Start every node of the suite in ``procs`` (a ProcessGroup), each its own process;
     ``params_file``: a nodes YAML passed as ``--params-file`` (overrides params/nodes.yaml);
     ``hal_params``/``node_params``: ``-p`` overrides; ``realtime``: each node also gets
     :func:`realtime_overrides` (under those). ``single_process``: every node in one process
     ``wpg_suite`` instead (wpg_ros.runtime.container; ``bus``: its in-process hand-off).
+    ``closed_loop``: the stabilizer node too (give pik_stage2 :func:`closed_loop_params`).
     Returns the node names."""
     names = []
     extra = realtime_overrides(params_file) if realtime else {}
+    if not closed_loop:
+        skip = (*skip, *CLOSED_LOOP_NODES)
     if single_process:  # python -m wpg_ros.runtime.container (its per-node -p as JSON)
         every = {
             n: {**extra.get(n, {}), **(node_params or {}).get(n, {})}
@@ -339,6 +376,8 @@ def run_suite(
     signals: LauncherSignals | None = None,
     single_process: bool = False,
     foxglove_port: int | None = None,
+    closed_loop: bool = False,
+    stabilizer_params=None,
 ) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
 
@@ -362,7 +401,10 @@ def run_suite(
     run keeps up to date (``wpg demo``: SIGINT/SIGTERM raise :class:`Interrupted`).
     ``single_process``: the seven nodes in one process (wpg_ros.runtime.container), not seven.
     ``foxglove_port``: also start ``foxglove_bridge`` (the live view for the Foxglove app,
-    ``ws://127.0.0.1:PORT``) as a process of its own.
+    ``ws://127.0.0.1:PORT``) as a process of its own. ``closed_loop``: the stabilizer node
+    corrects pik_stage2's feed-forward from the sensors (a backend with sensors: mujoco, lola),
+    with ``stabilizer_params`` (a YAML; None: params/stabilizer.yaml); it is nao_hal's
+    commander, and run.mcap also holds the feed-forward and the stabilizer's topics.
     Raises DemoError on a fault (after stopping every process; no summary written). Stopped by
     a signal (:class:`Interrupted`), it stops the recorder first and keeps run.mcap.
     """
@@ -407,11 +449,16 @@ def run_suite(
         stale.unlink(missing_ok=True)  # a previous run's: never summarised as this one's
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     topics = [t.name for t in TOPICS if t is not CLOCK_TOPIC] + list(RECORD_EXTRA)
+    if closed_loop:
+        topics += list(RECORD_CLOSED_LOOP)
+        loop = closed_loop_params(stabilizer_params)
+        node_params = {n: {**loop.get(n, {}), **(node_params or {}).get(n, {})} for n in NODES}
     hal = {
         "mode": "realtime" if realtime else "lockstep",
         # lock-step: the pipeline's start-up burst (N_L + 2 samples) must not trip the watchdog
         "watchdog_periods": 3 if realtime else 100,
-        "commander": "pik_stage2",  # one commander: any other publisher is a fault
+        # one commander: any other publisher is a fault
+        "commander": "stabilizer" if closed_loop else "pik_stage2",
         **(hal_params or {}),
     }
     t_wall = time.monotonic()
@@ -428,6 +475,7 @@ def run_suite(
                 node_params=node_params,
                 realtime=realtime,
                 single_process=single_process,
+                closed_loop=closed_loop,
             )
             recorder = procs.start_node(
                 "wpg_ros.nodes.recorder",
