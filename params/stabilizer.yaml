@@ -1,4 +1,5 @@
-# The balance stabilizer of `wpg simulate --closed-loop` (wpg_core.stabilizer; its module
+# The balance stabilizer of `wpg simulate --closed-loop` and of the stabilizer node (`wpg demo
+# --closed-loop`, its stabilizer_params) (wpg_core.stabilizer; its module
 # docstring has the equations). SI units: m, s, rad. Read by wpg_core.config.from_dict
 # (wpg_core.stabilizer.load_stabilizer_params): unknown keys are refused.
 
