@@ -45,6 +45,7 @@ OVERRIDE_KEYS = {
     "end_hold": "timing.end_hold",
     "z_c": "com_height",
     "com_height": "com_height",
+    "elevation_ratio": "swing.elevation_ratio",  # z_elev / z_c (a fast walk lifts its feet less)
 }
 
 #: Largest relative yaw between the two feet standing together (default of validate_plan).
