@@ -171,3 +171,40 @@ def twist_steps(
             stance[side] = foot
             side = other(side)
     return steps + closing_steps(stance, side, limits.separation)
+
+
+def relative_rows(initial: dict[str, Footstep], steps: list[Footstep]) -> list[list[float]]:
+    """The footstep-table rows [s_x (m), s_y (m), s_θ (deg)] of ``steps`` from ``initial`` (the
+    inverse of :func:`wpg_core.footsteps.plan_from_table`: each step in the frame of the one
+    before, step 1 in that of the sole that does not move first)."""
+    previous = initial[other(steps[0].side)] if steps else None
+    rows = []
+    for foot in steps:
+        assert previous is not None
+        sx, sy = previous.to_local(foot.position)
+        rows.append([float(sx), float(sy), math.degrees(foot.theta - previous.theta)])
+        previous = foot
+    return rows
+
+
+def twist_table(
+    stance: dict[str, Footstep],
+    twist: Twist,
+    step_period: float,
+    limits,
+    n_steps: int,
+    overrides: dict | None = None,
+    landmark=None,
+) -> dict:
+    """A /cmd_vel walk offline: the footstep table (the contract's YAML layout, as a dict) of
+    :func:`twist_steps` from ``stance``, with the pace's table ``overrides`` (t_ss, t_ds, ...;
+    :meth:`wpg_core.planner.config.WalkPace.overrides`, whose step period ``step_period`` must
+    be) and ``landmark``. :class:`FootstepError` if the twist gives no step."""
+    steps = twist_steps(stance, twist, step_period, limits, n_steps)
+    if not steps:
+        raise FootstepError(f"twist {twist} gives no step from this stance")
+    table: dict = dict(overrides or {})
+    if landmark is not None:
+        table["landmark"] = [float(v) for v in landmark]
+    table["steps"] = relative_rows(stance, steps)
+    return table

@@ -69,6 +69,27 @@ class FloorGridParams:
 
 
 @dataclass(frozen=True)
+class WalkPace:
+    """The pace of the walks a planner file plans (params/planner*.yaml ``pace``): footstep-table
+    overrides (:data:`wpg_core.footsteps.OVERRIDE_KEYS`) that a planned or a /cmd_vel walk
+    carries into its table; a key left null keeps params/pattern.yaml's value."""
+
+    t_ss: float | None = None  # s, single support
+    t_ds: float | None = None  # s, double support
+    z_c: float | None = None  # m, CoM height
+    elevation_ratio: float | None = None  # z_elev / z_c of the swing foot
+
+    def overrides(self) -> dict[str, float]:
+        """The footstep-table keys this pace sets (none: the pattern's own pace)."""
+        return {k: float(v) for k, v in dataclasses.asdict(self).items() if v is not None}
+
+    def step_period(self, timing) -> float:
+        """T_step = t_ss + t_ds (s), each from this pace or else ``timing`` (PatternParams')."""
+        t_ss = timing.t_ss if self.t_ss is None else self.t_ss
+        return t_ss + (timing.t_ds if self.t_ds is None else self.t_ds)
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     """params/planner.yaml, typed (the defaults are that file's values)."""
 
@@ -85,6 +106,14 @@ class PlannerConfig:
     max_expansions: int = 30000
     resolution: tuple = (0.02, 0.02, 0.1)
     grid: FloorGridParams = field(default_factory=FloorGridParams)
+    pace: WalkPace = field(default_factory=WalkPace)
+    # /cmd_vel step limits that go with this file's lattice and pace (wpg_core.velocity; the
+    # footstep_planner node takes its own from params/nodes.yaml); None: PlannerLimits' defaults
+    cmd_vel: dict[str, float] | None = None
+
+    def cmd_vel_limits(self) -> PlannerLimits:
+        """The /cmd_vel step limits of this file (:attr:`cmd_vel`), checked."""
+        return PlannerLimits.from_dict(self.cmd_vel)
 
     def clipped(self, limits: PlannerLimits) -> PlannerConfig:
         """The lattice clipped to ``limits`` (and its separation)."""
@@ -154,4 +183,15 @@ def _checked(raw) -> PlannerConfig:
     for key in ("heuristic_weight", "heuristic_slack"):
         if getattr(cfg, key) < 1.0:
             raise ParamsError(f"{key} must be >= 1")
+    for key, value in cfg.pace.overrides().items():
+        if not value > 0.0:
+            raise ParamsError(f"pace.{key} = {value} must be positive")
+    if cfg.cmd_vel is not None:
+        unknown = sorted(set(cfg.cmd_vel) - set(PlannerLimits.__dataclass_fields__))
+        if unknown:
+            raise ParamsError(f"cmd_vel: unknown key(s) {unknown}")
+        try:
+            cfg.cmd_vel_limits()
+        except FootstepError as exc:
+            raise ParamsError(f"cmd_vel: {exc}") from None
     return cfg

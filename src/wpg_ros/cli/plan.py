@@ -165,7 +165,11 @@ def run(args) -> int:
     _atomic_write(
         out,
         lambda p: p.write_text(
-            yaml.safe_dump(table_dict(plan, landmark), sort_keys=False, default_flow_style=None),
+            yaml.safe_dump(
+                {**cfg.pace.overrides(), **table_dict(plan, landmark)},  # the planner file's pace
+                sort_keys=False,
+                default_flow_style=None,
+            ),
             encoding="utf-8",
         ),
     )
