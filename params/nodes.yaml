@@ -26,7 +26,9 @@ wpg_demo:
       head_tracker: {sched_priority: 20}
       zmp_estimator: {sched_priority: 20}
       footstep_planner: {sched_priority: 0}   # its A* worker thread stays under the normal scheduler
-      stabilizer: {sched_priority: 25}        # closed loop: the last link of the tick's chain
+      # closed loop: the last link of the tick's chain; command_lead 1: the command of tick
+      # k + 1 from the state of tick k (one period of slack, one period more of latency)
+      stabilizer: {sched_priority: 25, command_lead: 1}
 footstep_planner:
   ros__parameters:
     use_sim_time: false
@@ -89,6 +91,8 @@ stabilizer:
     sensor_timeout: 0.05     # s of sample time without a reading of /joint_states, /wpg/fsr or
                              # /imu: that sensor is missing -> ERROR, fall back to feed-forward
     sensor_wait: 0.005       # s (wall) a tick waits for a late reading once its first came
+    command_lead: 0          # the command of sample j from the state of tick j - this (lock-step:
+                             # 0; real time: see wpg_demo.realtime)
 zmp_estimator:
   ros__parameters:
     use_sim_time: false
@@ -131,7 +135,7 @@ descriptors:
     wait_for_graph: {description: "start the pipeline only when every node of the suite is matched"}
     settle_time: {description: "wall time (s) after the graph is complete, before the first sample", range: [0.0, 60.0]}
     start_delay_ticks: {description: "sample 0 is this many ticks after the graph is complete", range: [0, 100000]}
-    command_lead: {description: "at tick k stage 2 makes the commands up to sample k + this (<= extra_lead - 1)", range: [0, 100]}
+    command_lead: {description: "at tick k the commands up to sample k + this are made (preview_controller: stage 2, <= extra_lead - 1; stabilizer: from the state of tick k)", range: [0, 100]}
     extra_lead: {description: "stage 1 runs N_L + 1 + this samples ahead of stage 2", range: [1, 100]}
     stage: {description: "1: /wpg/stage1/tasks -> /wpg/stage1/*; 2: /wpg/stage2/tasks -> /joint_commands", range: [1, 2]}
     solver: {description: "PIK solver; '' = pattern.yaml ik.solver", choices: ["", qp, nullspace]}

@@ -7,13 +7,17 @@ sent, the measurement the state after command k − 1, the reference the plan of
 the command stamped j (nao_hal applies it during [jT, (j+1)T]) is the feed-forward q_ff(j)
 corrected from the measurement stamped jT, i.e. the robot after command j − 1, so its
 reference is the plan of sample j − 1: q_ref = [base(j−1), q_ff(j−1)], ZMP_pc(j−1), support and
-phase of sample j − 1 (the first sample: its own).
+phase of sample j − 1 (the first sample: its own). With ``lead`` L (real time: the command of
+tick j + 1 made at tick j, as preview_controller's ``command_lead``, so that nao_hal has it a
+period early) the command stamped j is made from the measurement stamped (j − L)T against the
+plan of sample j − 1 − L: one period more of feedback latency for a period of slack.
 
 When is sample j ready (``ready``)? Its feed-forward joints and base are in, and every sensor
-is either at stamp ≥ jT, or stale (no reading for more than ``timeout``: it is missing), or the
-wait is over: ``wait`` s (wall clock) after the first sensor of stamp ≥ jT arrived (the tick
-happened, a late reading is not waited for longer), or ``timeout`` s after the sample came in
-when no sensor reached jT at all (every sensor dead). Lock-step and real time alike: nao_hal
+is either at stamp ≥ (j − L)T, or stale (no reading for more than ``timeout``: it is
+missing), or the wait is over: ``wait`` s (wall clock) after the first sensor of stamp
+≥ (j − L)T arrived (the tick happened, a late reading is not waited for longer), or
+``timeout`` s after the sample came in when no sensor reached (j − L)T at all (every sensor
+dead). Lock-step and real time alike: nao_hal
 publishes the state and the sensors of tick j together, before the feed-forward of tick j is
 made (lock-step) or just after it (real time, ``command_lead`` 1), so in a normal run no wall
 clock decides anything.
@@ -97,8 +101,11 @@ class StabilizerStream:
         sensors: bool = True,
         clock: Callable[[], float] = time.monotonic,
         labels: dict[str, str] | None = None,
+        lead: int = 0,
     ):
-        self.t_ns = int(t_ns)
+        if lead < 0:
+            raise ValueError(f"lead must be >= 0 samples, got {lead}")
+        self.t_ns, self.lead = int(t_ns), int(lead)
         self.watchdog = SensorWatchdog(int(round(timeout * 1e9)), (JOINTS, FSR, IMU))
         self.timeout, self.wait = float(timeout), float(wait)
         self.sensors = sensors
@@ -163,7 +170,7 @@ class StabilizerStream:
         complete)."""
         if j not in self._complete_wall or not self.sensors:
             return None
-        now_ns = j * self.t_ns
+        now_ns = (j - self.lead) * self.t_ns
         last = self.watchdog.last
         missing = self.watchdog.missing(now_ns)
         waiting = [n for n, s in last.items() if n not in missing and s is not None and s < now_ns]
@@ -193,16 +200,18 @@ class StabilizerStream:
                 break
             out.append(self._tick(j))
             self.next_j = j + 1
-            for old in [k for k in self.ff if k < j - 2]:
+            for old in [k for k in self.ff if k < j - 2 - self.lead]:
                 self.ff.pop(old, None)
                 self.base.pop(old, None)
                 self._complete_wall.pop(old, None)
-            for old in [k for k in self.zmp if k < j - 2]:
+            for old in [k for k in self.zmp if k < j - 2 - self.lead]:
                 del self.zmp[old]
         return out
 
     def _tick(self, j: int) -> StabilizerTick:
-        i = j - 1 if (j - 1) in self.ff and (j - 1) in self.base else j
+        i = j - 1 - self.lead  # the plan at the measurement's time (the first samples: j)
+        if i not in self.ff or i not in self.base:
+            i = j
         targets = self.schedule.sample(i)
         zmp = self.zmp.get(i)
         if zmp is None:  # not in (yet): the newest earlier one, else the plan's ZMP_ref
@@ -217,7 +226,7 @@ class StabilizerStream:
         )
         if not self.sensors:
             return StabilizerTick(j, reference, None)
-        missing = self.watchdog.missing(j * self.t_ns)
+        missing = self.watchdog.missing((j - self.lead) * self.t_ns)
         if missing:
             why = self.watchdog.describe(missing, self.labels)
             return StabilizerTick(j, reference, None, why)

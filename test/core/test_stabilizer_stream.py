@@ -145,3 +145,21 @@ def test_off_needs_no_sensor():
     (tick,) = s.ready()
     assert tick.measurement is None and tick.missing == ""
     np.testing.assert_array_equal(tick.reference.command, np.full(22, 0.03))
+
+
+def test_lead_1_makes_command_j_from_measurement_j_minus_1():
+    s, _ = _stream(lead=1)
+    for j in (8, 9):  # the first samples (their own plan as the reference)
+        _sensors(s, j)
+        _plan(s, j + 1)
+        assert [t.j for t in s.ready()] == [j + 1]
+    for j in range(10, 14):
+        _sensors(s, j)  # real time, lead 1: the state of tick j, then the feed-forward of j + 1
+        _plan(s, j + 1)
+        (tick,) = s.ready()
+        assert tick.j == j + 1
+        # measurement j (the robot after command j - 1) against the plan of sample j - 1
+        np.testing.assert_array_equal(tick.reference.command, np.full(22, 0.01 * (j + 1)))
+        np.testing.assert_array_equal(tick.reference.q[7:], np.full(22, 0.01 * (j - 1)))
+        np.testing.assert_array_equal(tick.reference.zmp, [0.001 * (j - 1), -0.001 * (j - 1)])
+        np.testing.assert_array_equal(tick.measurement.joints, np.full(22, -0.01 * j))

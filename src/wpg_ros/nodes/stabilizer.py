@@ -7,7 +7,8 @@ from the robot's own sensors (``/joint_states``, ``/wpg/fsr``, ``/imu``) against
 (``/wpg/base_pose``, ``/wpg/zmp/preview`` = ZMP_pc, support and phase of ``/wpg/footsteps``).
 Time alignment and readiness: :mod:`wpg_core.stabilizer_stream` (command j from the
 measurement stamped jT, reference = the plan of sample j − 1, as ``wpg simulate
---closed-loop``).
+--closed-loop``; ``command_lead`` 1 in real time: command j from the measurement of tick j − 1,
+so that it is made a period before it is due).
 
 Published each tick beside /joint_commands (same stamp): ``/wpg/stabilizer/zmp_command``,
 ``zmp_measured``, ``dcm``, ``dcm_reference``, ``base_estimate``, ``ankle`` (when computed).
@@ -79,6 +80,7 @@ class StabilizerNode(WpgNode):
             wait=p["sensor_wait"],
             sensors=sp.enabled,
             labels=LABELS,
+            lead=p["command_lead"],
         )
         self.status: str | None = None
         self.counts = {"commands": 0, "fallback_ticks": 0, "clamped_ticks": 0}
