@@ -137,7 +137,11 @@ class StabilizerStream:
 
     def set_plan(self, plan: FootstepPlan, start: int) -> None:
         """The plan being executed from sample ``start`` (/wpg/footsteps): support and phase.
-        preview_controller has checked it; here a replan (same start) or a new walk."""
+        preview_controller has checked it; here a replan (same start) or a new walk (from the
+        stance it starts at, where the robot stands)."""
+        walk = self.schedule.walk
+        if walk is None or walk.end <= start:
+            self.schedule = WalkSchedule(self.schedule.params, dict(plan.initial))
         self.schedule.set_plan(plan, start, start)
 
     def _completed(self, j: int) -> None:
@@ -182,10 +186,8 @@ class StabilizerStream:
 
     def pending(self) -> float | None:
         """The wall time of the next deadline of a complete sample waiting for sensors."""
-        j = self.next_j
-        if j is None or j not in self._complete_wall:
-            return None
-        return self.deadline(j)
+        later = [k for k in self._complete_wall if self.next_j is not None and k >= self.next_j]
+        return self.deadline(min(later)) if later else None
 
     def ready(self) -> list[StabilizerTick]:
         """The samples ready now, in order (each removed from the stream)."""

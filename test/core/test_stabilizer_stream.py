@@ -163,3 +163,27 @@ def test_lead_1_makes_command_j_from_measurement_j_minus_1():
         np.testing.assert_array_equal(tick.reference.q[7:], np.full(22, 0.01 * (j - 1)))
         np.testing.assert_array_equal(tick.reference.zmp, [0.001 * (j - 1), -0.001 * (j - 1)])
         np.testing.assert_array_equal(tick.measurement.joints, np.full(22, -0.01 * j))
+
+
+def test_support_and_phase_follow_the_plans(nao):
+    """The schedule of /wpg/footsteps: a walk, then a second walk from where the first ended."""
+    from wpg_core.footsteps import initial_stance
+    from wpg_core.planner import plan_to_goal
+    from wpg_core.zmp_reference import build_timeline, phase_kinds, support_sides
+
+    p = load_pattern_params(None)
+    s, _ = _stream()
+    first = plan_to_goal(initial_stance(), np.array([0.15, 0.0, 0.0]), p, nao)
+    n1 = build_timeline(first, p.timing, p.sample_time).n_samples
+    s.set_plan(first, 100)
+    soles = first.soles()
+    second = plan_to_goal(
+        {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}, np.array([0.3, 0.0, 0.0]), p, nao
+    )
+    s.set_plan(second, 100 + n1 + 20)
+    tl = build_timeline(second, p.timing, p.sample_time)
+    sup, ph = support_sides(tl), phase_kinds(tl)
+    for i in range(0, tl.n_samples, 7):
+        t = s.schedule.sample(100 + n1 + 20 + i)
+        assert (t.support, t.phase) == (str(sup[i]), str(ph[i]))
+    assert {str(x) for x in ph} == {"single", "double"}

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.clock import Clock, ClockType
 
 from wpg_core.config import ParamsError
 from wpg_core.footsteps import FootstepError
@@ -111,7 +112,8 @@ class StabilizerNode(WpgNode):
             self.subscription(topic, cb, raw=True, qos=deep(topic.qos))
         # a tick waiting for a late reading (wpg_core.stabilizer_stream): re-checked on this
         # timer, running only while one waits
-        self.timer = self.create_timer(max(p["sensor_wait"], 1e-3), self._drain)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # (not /clock: lock-step waits on us)
+        self.timer = self.create_timer(max(p["sensor_wait"], 1e-3), self._drain, clock=steady)
         self.timer.cancel()
         self.diagnostics.update(
             "OK", "waiting for the feed-forward" if sp.enabled else "off: the feed-forward"
