@@ -78,12 +78,14 @@ class SensorWatchdog:
 @dataclass
 class StabilizerTick:
     """One command to make: sample ``j``, its reference, the measurement (None: missing, then
-    ``missing`` says why)."""
+    ``missing`` says why); ``late``: the sensors whose newest reading is older than the
+    measurement's time (waited for, not missing yet: their previous reading is used)."""
 
     j: int
     reference: Reference
     measurement: Measurement | None
     missing: str = ""
+    late: tuple[str, ...] = ()
 
 
 class StabilizerStream:
@@ -234,4 +236,6 @@ class StabilizerStream:
             return StabilizerTick(j, reference, None, why)
         assert self.joints is not None and self.fsr is not None and self.imu is not None
         measurement = Measurement(self.joints, self.fsr, self.imu[0], self.imu[1])
-        return StabilizerTick(j, reference, measurement)
+        now_ns = (j - self.lead) * self.t_ns
+        late = tuple(n for n, t in self.watchdog.last.items() if t is not None and t < now_ns)
+        return StabilizerTick(j, reference, measurement, late=late)

@@ -78,6 +78,7 @@ def test_command_j_from_measurement_j_against_plan_j_minus_1():
         np.testing.assert_array_equal(tick.reference.zmp, [0.001 * i, -0.001 * i])
         assert (tick.reference.support, tick.reference.phase) == ("right", "double")  # standing
         m = tick.measurement
+        assert tick.late == ()
         np.testing.assert_array_equal(m.joints, np.full(22, -0.01 * j))
         np.testing.assert_array_equal(m.fsr, np.full(8, 1.0 + j))
         np.testing.assert_array_equal(m.gyro, [0.1 * j, 0, 0])
@@ -98,6 +99,7 @@ def test_a_tick_waits_for_its_readings_then_the_watchdog_decides():
     clock.t += 0.006  # waited long enough: the IMU of tick 0 (10 ms old) is used
     (tick,) = s.ready()
     np.testing.assert_array_equal(tick.measurement.gyro, [0.0, 0, 0])
+    assert tick.late == ("imu",)
     # the IMU is dead: ticks 2 ... 5 (IMU 20 ... 50 ms old) wait, then use the old reading
     for j in range(2, 6):
         _sensors(s, j, imu=False)

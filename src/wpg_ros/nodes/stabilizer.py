@@ -84,7 +84,12 @@ class StabilizerNode(WpgNode):
             lead=p["command_lead"],
         )
         self.status: str | None = None
-        self.counts = {"commands": 0, "fallback_ticks": 0, "clamped_ticks": 0}
+        self.counts = {
+            "commands": 0,
+            "fallback_ticks": 0,
+            "clamped_ticks": 0,
+            "late_reading_ticks": 0,
+        }
         self.pub_cmd = self.publisher(JOINT_COMMANDS, deep_history=True)
         self.pubs = {
             t.name: self.publisher(t, deep_history=True)
@@ -190,6 +195,7 @@ class StabilizerNode(WpgNode):
                     self.stabilizer.last_command = tick.reference.command.copy()
                 out = self.stabilizer.step(tick.measurement, tick.reference)
                 self._publish(tick.j, out)
+            self.counts["late_reading_ticks"] += bool(tick.late)
             self._report(tick.j, out, tick.missing)
         if self.stream.pending() is not None:
             if self.timer.is_canceled():
