@@ -26,14 +26,11 @@ RUNS = {"footsteps_short": {"footsteps": FOOTSTEPS_SHORT}, "goal_short": {"goal"
 def compress(src: Path, dst: Path) -> None:
     from mcap.reader import make_reader
 
-    from wpg_msgs_py.topics import BY_NAME
     from wpg_ros.recording.mcap_io import McapRosWriter
 
     with open(src, "rb") as f, McapRosWriter(dst, compression="zstd") as out:
         for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-            if channel.topic not in out._channels:
-                out.add_topic(channel.topic, schema.name, BY_NAME[channel.topic].qos)
-            out.write_raw(channel.topic, message.data, message.log_time, message.publish_time)
+            out.copy_message(schema, channel, message)
 
 
 def record(name: str) -> Path:

@@ -294,6 +294,12 @@ class McapRosWriter:
             ch = self._channels[topic]
         self._add(ch, serialize(msg), stamp_ns, publish_time_ns)
 
+    def copy_message(self, schema: Schema, channel: Channel, message: Message) -> None:
+        """Write a message read from another MCAP file with its channel as is (schema, QoS
+        metadata, type hash): recover, and rewriting a bag (scripts/record_bags.py)."""
+        ch = self._register_raw(channel, schema)
+        self._add(ch, message.data, message.log_time, message.publish_time)
+
     def write_raw(
         self,
         topic: str,
