@@ -28,7 +28,8 @@ wpg_demo:
       footstep_planner: {sched_priority: 0}   # its A* worker thread stays under the normal scheduler
       # closed loop: the last link of the tick's chain; command_lead 1: the command of tick
       # k + 1 from the state of tick k (one period of slack, one period more of latency)
-      stabilizer: {sched_priority: 25, command_lead: 1}
+      # sensor_wait 5 ms: a late reading is not waited for into the next period
+      stabilizer: {sched_priority: 25, command_lead: 1, sensor_wait: 0.005}
 footstep_planner:
   ros__parameters:
     use_sim_time: false
@@ -90,7 +91,9 @@ stabilizer:
                              # feed-forward, bit for bit)
     sensor_timeout: 0.05     # s of sample time without a reading of /joint_states, /wpg/fsr or
                              # /imu: that sensor is missing -> ERROR, fall back to feed-forward
-    sensor_wait: 0.005       # s (wall) a tick waits for a late reading once its first came
+    sensor_wait: 0.05        # s (wall) a tick waits for a late reading once its first reading and
+                             # its feed-forward came (lock-step: as long as it takes, up to this;
+                             # real time: see wpg_demo.realtime)
     command_lead: 0          # the command of sample j from the state of tick j - this (lock-step:
                              # 0; real time: see wpg_demo.realtime)
 zmp_estimator:

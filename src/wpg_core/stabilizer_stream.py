@@ -15,7 +15,8 @@ plan of sample j − 1 − L: one period more of feedback latency for a period o
 When is sample j ready (``ready``)? Its feed-forward joints and base are in, and every sensor
 is either at stamp ≥ (j − L)T, or stale (no reading for more than ``timeout``: it is
 missing), or the wait is over: ``wait`` s (wall clock) after the first sensor of stamp
-≥ (j − L)T arrived (the tick happened, a late reading is not waited for longer), or
+≥ (j − L)T arrived and the sample came in (the tick happened, a late reading is not waited for
+longer), or
 ``timeout`` s after the sample came in when no sensor reached (j − L)T at all (every sensor
 dead). Lock-step and real time alike: nao_hal
 publishes the state and the sensors of tick j together, before the feed-forward of tick j is
@@ -99,7 +100,7 @@ class StabilizerStream:
         t_ns: int,
         pattern,
         timeout: float = 0.05,
-        wait: float = 0.005,
+        wait: float = 0.05,
         sensors: bool = True,
         clock: Callable[[], float] = time.monotonic,
         labels: dict[str, str] | None = None,
@@ -183,7 +184,7 @@ class StabilizerStream:
         if not waiting:
             return None
         if self._newest_ns >= now_ns:  # the tick happened: a late reading is waited for briefly
-            return self._newest_wall + self.wait
+            return max(self._newest_wall, self._complete_wall[j]) + self.wait
         return self._complete_wall[j] + self.timeout  # no sensor reached the tick
 
     def pending(self) -> float | None:

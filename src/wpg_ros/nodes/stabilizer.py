@@ -195,7 +195,9 @@ class StabilizerNode(WpgNode):
                     self.stabilizer.last_command = tick.reference.command.copy()
                 out = self.stabilizer.step(tick.measurement, tick.reference)
                 self._publish(tick.j, out)
-            self.counts["late_reading_ticks"] += bool(tick.late)
+            if tick.late:
+                self.counts["late_reading_ticks"] += 1
+                self.diagnostics.values["last_late"] = f"{tick.j}: {', '.join(tick.late)}"
             self._report(tick.j, out, tick.missing)
         if self.stream.pending() is not None:
             if self.timer.is_canceled():
