@@ -31,6 +31,13 @@ def _joint_topics(path):
     return out
 
 
+def _answered(cmd: dict, ff: dict) -> bool:
+    """Every feed-forward sample got its command (the last one or two may still have been on
+    their way when the recorder stopped), and no other command was sent."""
+    later = [k for k in ff if k not in cmd]
+    return set(cmd) <= set(ff) and len(later) <= 2 and min(later, default=max(ff)) >= max(cmd)
+
+
 def _run(out, **kwargs):
     from wpg_ros.cli.demo import start_posture
     from wpg_ros.runtime.launch import run_suite
@@ -69,7 +76,7 @@ def test_stabilizer_off_is_the_feed_forward_single_process(tmp_path, offline):
     _run(tmp_path, stabilizer_params=params, single_process=True)
     rec = _joint_topics(tmp_path / "run.mcap")
     cmd, ff = rec["/joint_commands"], rec[FF]
-    assert len(cmd) > 300 and sorted(cmd) == sorted(ff)
+    assert len(cmd) > 300 and _answered(cmd, ff)
     for k in cmd:
         assert np.array_equal(cmd[k], ff[k]), k  # bit for bit
     online = commands_from_plan_start(tmp_path / "run.mcap")
@@ -85,12 +92,21 @@ def test_closed_loop_walk_in_mujoco_ends_on_its_plan(tmp_path, nao):
     run = read_run(tmp_path / "run.mcap")
     rec = _joint_topics(tmp_path / "run.mcap")
     cmd, ff = rec["/joint_commands"], rec[FF]
-    assert sorted(cmd) == sorted(ff)
+    assert _answered(cmd, ff)
     correction = max(np.abs(cmd[k] - ff[k]).max() for k in cmd)
     assert 1e-4 < correction < 0.3, correction  # it corrected, by ankle-sized angles
     assert_commands_safe(cmd, nao)
     for topic in ("/wpg/stabilizer/zmp_command", "/wpg/stabilizer/dcm", "/wpg/zmp/measured"):
         assert len(run.topic(topic)) > 300, topic
+    # lock-step: every command from the readings of its own tick (none taken from the tick before)
+    from wpg_ros.recording.mcap_io import read_messages
+
+    values = {}
+    for _, _, msg in read_messages(tmp_path / "run.mcap", ["/diagnostics"]):
+        for st in msg.status:
+            if st.name == "stabilizer":
+                values.update({kv.key: kv.value for kv in st.values})
+    assert values["late_reading_ticks"] == "0" and values["fallback_ticks"] == "0", values
     planned, measured = run.topic("/wpg/base_pose"), run.topic("/wpg/base_pose/measured")
     k = max(planned)
     assert np.linalg.norm(measured[k][:2] - planned[k][:2]) < 0.03
