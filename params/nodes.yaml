@@ -26,10 +26,11 @@ wpg_demo:
       head_tracker: {sched_priority: 20}
       zmp_estimator: {sched_priority: 20}
       footstep_planner: {sched_priority: 0}   # its A* worker thread stays under the normal scheduler
-      # closed loop: the last link of the tick's chain; command_lead 1: the command of tick
-      # k + 1 from the state of tick k (one period of slack, one period more of latency)
-      # sensor_wait 5 ms: a late reading is not waited for into the next period
-      stabilizer: {sched_priority: 25, command_lead: 1, sensor_wait: 0.005}
+      # closed loop: the last link of the tick's chain, command_lead 0 (command k from the state
+      # of tick k: with 1, a period of slack but a period more of feedback latency, and the
+      # measured ZMP error is the open loop's again: 23.8 mm rms vs 15.7); sensor_wait 5 ms: a
+      # late reading is not waited for into the next period
+      stabilizer: {sched_priority: 25, sensor_wait: 0.005}
 footstep_planner:
   ros__parameters:
     use_sim_time: false
@@ -95,7 +96,7 @@ stabilizer:
                              # its feed-forward came (lock-step: as long as it takes, up to this;
                              # real time: see wpg_demo.realtime)
     command_lead: 0          # the command of sample j from the state of tick j - this (lock-step:
-                             # 0; real time: see wpg_demo.realtime)
+                             # 0; real time: 1 gives a period of slack, a period more latency)
 zmp_estimator:
   ros__parameters:
     use_sim_time: false

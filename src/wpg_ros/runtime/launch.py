@@ -51,6 +51,9 @@ CLOSED_LOOP_NODES = ("stabilizer",)
 SUITE = tuple(n for n in NODES if n not in CLOSED_LOOP_NODES)
 
 SETTLE_SAMPLES = 30  # after the plan's end: the CoM must be still for this many samples
+#: s (wall) a real-time run goes on after the walk before the recorder stops: it lags behind
+#: the 100 Hz streams on a loaded machine (closed loop, load 6-8 on 2 cores: up to 1.6 s)
+RECORDER_CATCH_UP = 3.0
 STILL_SPEED = 1e-4  # m/s
 RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
 #: what a closed-loop run also records (the feed-forward, the stabilizer's topics, the sensors)
@@ -572,6 +575,11 @@ def run_suite(
                         )
                 compute = time.monotonic() - t_wall
                 phase("stopping")
+                if realtime:  # the recorder may lag on a loaded machine: let it catch up
+                    end = time.monotonic() + RECORDER_CATCH_UP
+                    while time.monotonic() < end:
+                        procs.check()
+                        mon.spin(0.02)
                 code = recorder.stop()
                 if code != 0:  # its file failed the check, or it could not finish it
                     tail = recorder.output_tail(5)
