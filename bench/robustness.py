@@ -14,8 +14,11 @@ t_ss + t_ds = 0.4 s, z_c, swing height), a /cmd_vel walk (wpg_core.velocity.twis
 of the twist, then the closing step) forward, sideways (+y) and turning (+yaw), its step motion
 raised in fixed increments until it fails; the speed printed is the largest step motion / 0.4 s
 that passed. "Stable": the plan generates (validate_plan, the PIK) with its feet on their targets
-(foot placement <= 1 mm) and every PIK sample converged, and the simulated walk does not fall and
-ends within 3 cm and 3° of the plan's goal. ``--speeds`` runs this section alone (~5 min).
+(foot placement <= 1 mm), every PIK sample converged, every joint below 99 % of its velocity
+limit (at 100 % the PIK's velocity bound, ``ik.velocity_dt``, has cut the motion: the plan no
+longer follows its own CoM and feet) and its stage-2 multibody ZMP within 10 mm of ZMP_pc; and
+the simulated walk does not fall and ends within 3 cm and 3° of the plan's goal. ``--speeds``
+runs this section alone (~3 min on 2 cores).
 """
 
 from __future__ import annotations
@@ -60,7 +63,9 @@ SPEEDS = {
     "turning": ("wz", [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5], "deg/s"),
 }
 SPEED_STEPS = 10  # twist steps of one speed trial (then the closing step)
-PLAN_FOOT_M = 1e-3  # a plan whose feet miss their targets by more is not stable
+PLAN_FOOT_M = 1e-3  # a plan whose feet miss their targets by more is not stable,
+PLAN_RATE_SHARE = 0.99  # ... nor one with a joint at this share of its velocity limit,
+PLAN_ZMP_M = 0.01  # ... nor one whose stage-2 multibody ZMP is further from ZMP_pc
 
 
 @functools.cache
@@ -183,12 +188,11 @@ def _speed_plan(direction: str, step: float):
         )
     rate = np.abs(np.diff(result.final.q[:, 7:], axis=0)) / base.sample_time
     share = float((rate / _nao().velocity_limit).max())
-    print(
-        f"  speed {direction} {step:g}/step plan: largest joint rate {100 * share:.0f} % of its "
-        f"limit, stage-2 ZMP error max {s['zmp_error_stage2']['max'] * 1e3:.1f} mm",
-        file=sys.stderr,
-        flush=True,
-    )
+    zmp = s["zmp_error_stage2"]["max"]
+    what = f"joint rate max {100 * share:.0f} % of its limit, stage-2 ZMP error {zmp * 1e3:.1f} mm"
+    print(f"  speed {direction} {step:g}/step plan: {what}", file=sys.stderr, flush=True)
+    if share > PLAN_RATE_SHARE or zmp > PLAN_ZMP_M:
+        return None, f"plan: {what}"
     return result, None
 
 
