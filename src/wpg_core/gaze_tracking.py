@@ -216,8 +216,8 @@ def check_landmark(
       heads): refused (the gaze direction turns too fast to follow there);
     - beyond the pitch range (HeadPitch limits less the larger of ``gaze.range_margin`` and
       ``pitch_margin``: far below or above the head) from some stance: refused. The head
-      frame's pitch is HeadPitch plus the torso's lean (~8 deg back at z_c = 0.25 m), which the
-      PIK decides, so a clamped pitch cannot be promised;
+      frame's pitch is HeadPitch plus the torso's pitch (held at 0 by the torso level, within its
+      1 mrad tolerance), so a clamped pitch cannot be promised exactly;
     - beyond the yaw range (behind the robot): the warning.
     """
     landmark = np.asarray(landmark, dtype=float)

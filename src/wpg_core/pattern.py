@@ -20,12 +20,12 @@ preview lag of stage 1, which is not a model error. The two differ by ZMP_pc −
 
 Departure from the seed (same controller twice): the second preview controller has its own R
 (``preview.r_correction`` = 1e-9 instead of 1e-6) and cart-table height z_c (1 + κ)
-(``preview.correction_inertia`` κ = 0.43), see params/pattern.yaml. The model error jumps by
+(``preview.correction_inertia`` κ = 0.30), see params/pattern.yaml. The model error jumps by
 ~30 mm within 1–2 samples at every lift-off and touch-down (the cubic swing's acceleration
 steps, eqs. 3.17–3.18, carried by the swing leg's angular momentum); R = 1e-6 spreads the
-correction over ~10 samples. And the PIK realises a CoM correction by rotating the body, whose
-centroidal angular momentum L_G ≈ κ M z_c ċ moves the multibody ZMP by another κ (eq. 2.120);
-with κ = 0 stage 2 overshoots by ~40 % (stage-2 max error 11 mm → 5 mm on the forward walk).
+correction over ~10 samples. And the PIK realises a CoM correction partly by rotating the
+limbs, whose centroidal angular momentum L_G ≈ κ M z_c ċ moves the multibody ZMP by another κ
+(eq. 2.120); with κ = 0 stage 2 overshoots by ~30 %.
 """
 
 from __future__ import annotations
