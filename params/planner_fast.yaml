@@ -15,5 +15,8 @@ cmd_vel:               # per-step limits of a /cmd_vel walk at this pace (Planne
   max_forward: 0.08    # these / 0.4 s: 20 cm/s forward,
   max_backward: 0.04   # 10 cm/s back,
   max_lateral: 0.02    # 5 cm/s sideways (the soles open by 4 cm, step_y's 0.14),
-  max_turn: 0.15       # 0.375 rad/s (21 deg/s)
-  separation: 0.1
+  max_turn: 0.15       # 0.375 rad/s (21 deg/s); all four at once: joints <= 87 % of their
+  separation: 0.1      # velocity limits (test_fast_walk.py). bench/robustness.py --speeds, one
+                       # direction alone: 0.09 forward (0.10: the knees at their bound), 0.03
+                       # sideways (0.035: the ankle roll at its 25 deg), 0.20 (open loop) /
+                       # 0.25 (closed) rad of turn (0.30: the feet 34 deg apart)

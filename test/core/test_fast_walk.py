@@ -186,3 +186,24 @@ def test_fast_cmd_vel_walk_table_replays_its_footsteps():
         assert [f.side for f in steps] == [f.side for f in want]
         got = np.array([[f.x, f.y, f.theta] for f in steps])
         assert np.allclose(got, [[f.x, f.y, f.theta] for f in want], atol=1e-12)
+
+
+def test_fast_cmd_vel_corner_twist_plan_within_velocity_limits(nao):
+    """The twist at every /cmd_vel limit of planner_fast.yaml at once (20 cm/s forward, 5 cm/s
+    left, 0.375 rad/s): its plan keeps RATE_SHARE of the velocity limits and its feet on their
+    targets."""
+    from wpg_core.footsteps import initial_stance, table_from_dict
+    from wpg_core.metrics import summarize
+    from wpg_core.velocity import Twist, twist_table
+
+    cfg = load_planner_config(PARAMS_DIR / "planner_fast.yaml")
+    lim, period = cfg.cmd_vel_limits(), cfg.pace.t_ss + cfg.pace.t_ds
+    twist = Twist(lim.max_forward / period, lim.max_lateral / period, lim.max_turn / period)
+    raw = twist_table(initial_stance(), twist, period, lim, 6, cfg.pace.overrides(), [1, 1, 0.5])
+    table = table_from_dict(raw)
+    params = apply_overrides(load_pattern_params(None), table)
+    result = PatternGenerator(nao, params).generate(table)
+    limits = {b["joint"]: b["velocity_limit"] for b in NAO_YAML["bodies"]}
+    rate = np.abs(np.diff(result.final.q[:, 7:], axis=0)) / params.sample_time
+    assert np.all(rate <= RATE_SHARE * np.array([limits[n] for n in nao.joint_names]))
+    assert summarize(result, nao)["foot_placement_error_max"] < 1e-3
