@@ -155,8 +155,13 @@ class StabilizerNode(WpgNode):
         self._drain()
 
     def _on_zmp(self, data: bytes) -> None:
-        stamp, _frame, p = cdr.point_stamped_from(data)
-        self.stream.add_zmp(sample_index(stamp, self.t_ns), p)
+        try:
+            stamp, _frame, p = cdr.point_stamped_from(data)
+        except cdr.CdrError as exc:
+            self.diagnostics.update("WARN", f"{ZMP_PREVIEW.name} refused: {exc}")
+            return
+        if np.all(np.isfinite(p)):  # (else the plan's ZMP_ref of that sample stands in)
+            self.stream.add_zmp(sample_index(stamp, self.t_ns), p)
 
     def _on_footsteps(self, data: bytes) -> None:
         try:
