@@ -160,7 +160,7 @@ class StabilizerNode(WpgNode):
         except cdr.CdrError as exc:
             self.diagnostics.update("WARN", f"{ZMP_PREVIEW.name} refused: {exc}")
             return
-        if np.all(np.isfinite(p)):  # (else the plan's ZMP_ref of that sample stands in)
+        if np.all(np.isfinite(p)):  # (else an earlier sample's, or the plan's ZMP_ref)
             self.stream.add_zmp(sample_index(stamp, self.t_ns), p)
 
     def _on_footsteps(self, data: bytes) -> None:
