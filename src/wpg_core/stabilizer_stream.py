@@ -80,13 +80,16 @@ class SensorWatchdog:
 class StabilizerTick:
     """One command to make: sample ``j``, its reference, the measurement (None: missing, then
     ``missing`` says why); ``late``: the sensors whose newest reading is older than the
-    measurement's time (waited for, not missing yet: their previous reading is used)."""
+    measurement's time (waited for, not missing yet: their previous reading is used);
+    ``starting``: the first samples, before every sensor was heard from (no measurement, no
+    fault)."""
 
     j: int
     reference: Reference
     measurement: Measurement | None
     missing: str = ""
     late: tuple[str, ...] = ()
+    starting: bool = False  # no reading of some sensor yet, within the timeout of the start
 
 
 class StabilizerStream:
@@ -120,6 +123,7 @@ class StabilizerStream:
         self.zmp: dict[int, np.ndarray] = {}
         self._complete_wall: dict[int, float] = {}
         self.next_j: int | None = None  # the next sample to command
+        self.first_j: int | None = None
         self.joints: np.ndarray | None = None
         self.fsr: np.ndarray | None = None
         self.imu: tuple[np.ndarray, np.ndarray] | None = None
@@ -151,7 +155,7 @@ class StabilizerStream:
         if j in self.ff and j in self.base:
             self._complete_wall.setdefault(j, self.clock())
             if self.next_j is None:
-                self.next_j = j
+                self.next_j = self.first_j = j
 
     # -- the sensors --------------------------------------------------------------------------
     def _sensor(self, name: str, stamp_ns: int) -> None:
@@ -232,6 +236,13 @@ class StabilizerStream:
         if not self.sensors:
             return StabilizerTick(j, reference, None)
         missing = self.watchdog.missing((j - self.lead) * self.t_ns)
+        assert self.first_j is not None
+        if (j - self.first_j) * self.t_ns <= self.watchdog.timeout_ns:
+            # starting: a sensor not heard from yet is no fault for the timeout's length (the
+            # suite may start walking before this node's subscriptions have their first reading)
+            never = [n for n, age in missing.items() if age is None]
+            if never:
+                return StabilizerTick(j, reference, None, starting=True)
         if missing:
             why = self.watchdog.describe(missing, self.labels)
             return StabilizerTick(j, reference, None, why)

@@ -189,3 +189,21 @@ def test_support_and_phase_follow_the_plans(nao):
         t = s.schedule.sample(100 + n1 + 20 + i)
         assert (t.support, t.phase) == (str(sup[i]), str(ph[i]))
     assert {str(x) for x in ph} == {"single", "double"}
+
+
+def test_a_sensor_not_heard_from_at_the_start_is_a_fault_only_after_the_timeout():
+    s, clock = _stream()
+    for j in range(0, 6):  # 0 ... 50 ms after the first sample: starting
+        _sensors(s, j, imu=False)
+        _plan(s, j)
+        clock.t += 0.06
+        (tick,) = s.ready()
+        assert tick.starting and tick.measurement is None and tick.missing == ""
+    _sensors(s, 6, imu=False)  # 60 ms: the IMU never came, a fault
+    _plan(s, 6)
+    (tick,) = s.ready()
+    assert not tick.starting and tick.missing == "IMU: never received"
+    _sensors(s, 7)
+    _plan(s, 7)
+    (tick,) = s.ready()
+    assert tick.measurement is not None and not tick.starting

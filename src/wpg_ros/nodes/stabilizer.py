@@ -203,7 +203,7 @@ class StabilizerNode(WpgNode):
             if tick.late:
                 self.counts["late_reading_ticks"] += 1
                 self.diagnostics.values["last_late"] = f"{tick.j}: {', '.join(tick.late)}"
-            self._report(tick.j, out, tick.missing)
+            self._report(tick.j, out, tick.missing, tick.starting)
         if self.stream.pending() is not None:
             if self.timer.is_canceled():
                 self.timer.reset()
@@ -230,13 +230,15 @@ class StabilizerNode(WpgNode):
             )
         self.pubs[STAB_ANKLE.name].publish(joint_state_cdr(out.ankle, stamp, ANKLE_NAMES))
 
-    def _report(self, j: int, out: StabilizerOutput, missing: str) -> None:
+    def _report(self, j: int, out: StabilizerOutput, missing: str, starting: bool) -> None:
         c = self.counts
         c["commands"] += 1
-        c["fallback_ticks"] += out.status == "fallback"
+        c["fallback_ticks"] += out.status == "fallback" and not starting
         c["clamped_ticks"] += out.clamped
         values = dict(c, sample=j, **self.tick_timer.values())
-        if out.status == "fallback":
+        if starting:  # the feed-forward until every sensor has been heard from
+            self.diagnostics.update("OK", "starting: waiting for the sensors", **values)
+        elif out.status == "fallback":
             why = missing or out.message
             self.diagnostics.update(
                 DiagnosticStatus.ERROR, f"fallback to feed-forward: {why}", **values
@@ -246,7 +248,7 @@ class StabilizerNode(WpgNode):
             if self.status == "fallback":
                 text += " (the sensor data is back)"
             self.diagnostics.update("OK", text, **values)
-        self.status = out.status
+        self.status = "starting" if starting else out.status
 
 
 main = StabilizerNode.main
