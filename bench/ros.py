@@ -42,6 +42,28 @@ def _cpu(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _thread_cpu(pid: int) -> dict[str, float]:
+    """CPU time (s) of each thread of ``pid`` by thread name (/proc/PID/task/*: comm), threads
+    of the same name summed (Fast DDS's receive threads, rclpy's, Python's)."""
+    out: dict[str, float] = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return out
+    for tid in tids:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                head, rest = f.read().rsplit(")", 1)
+        except OSError:  # the thread ended meanwhile
+            continue
+        name = head.split("(", 1)[1]
+        name = "main" if tid == str(pid) else name
+        fields = rest.split()
+        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
 def _steal_s() -> float:
     """CPU time the hypervisor took from this VM's CPUs (all CPUs, /proc/stat), in s."""
     with open("/proc/stat") as f:
@@ -157,6 +179,7 @@ def run(
         probe.spin_until(lambda: bool(plan_t), what="/wpg/footsteps")
         out["goal_to_plan_ms"] = 1e3 * (plan_t[0] - t_goal)
         c0 = {p.name: _cpu(p.pid) for p in procs.processes}
+        th0 = {p.name: _thread_cpu(p.pid) for p in procs.processes}
         k0, w0 = max(cmd_t), time.monotonic()
         hal0 = dict(hal)
         steal0 = _steal_s()
@@ -180,6 +203,12 @@ def run(
             p.name: 1e3 * (_cpu(p.pid) - c0[p.name]) / max(ticks, 1) for p in procs.processes
         }
         out["cpu_ms_per_tick_total"] = sum(out["cpu_ms_per_tick"].values())
+        out["thread_cpu_ms_per_tick"] = {}
+        for p in procs.processes:
+            th1 = _thread_cpu(p.pid)
+            out["thread_cpu_ms_per_tick"][p.name] = {
+                n: 1e3 * (v - th0[p.name].get(n, 0.0)) / max(ticks, 1) for n, v in th1.items()
+            }
         ks = [k for k in range(k0, max(cmd_t)) if k in cmd_t]
         missed = sum(1 for k in ks if k + 1 in state_t and cmd_t[k] > state_t[k + 1])
         absent = sum(1 for k in range(k0, max(cmd_t)) if k not in cmd_t)
@@ -237,24 +266,64 @@ def report(label: str, r: dict) -> None:
         + ", ".join(f"{n} {v:.2f} ms" for n, v in r["cpu_ms_per_tick"].items())
         + f"; CPU stolen by the hypervisor {r['steal_ms_per_s']:.0f} ms/s"
     )
+    threads: dict[str, float] = {}
+    for per in r.get("thread_cpu_ms_per_tick", {}).values():
+        for n, v in per.items():
+            threads[n] = threads.get(n, 0.0) + v
+    top = sorted(threads.items(), key=lambda kv: -kv[1])
+    print(
+        "  by thread (summed over the processes): "
+        + ", ".join(f"{n} {v:.2f} ms" for n, v in top if v >= 0.005)
+    )
 
 
-def side_by_side(results: dict[str, dict[str, dict]]) -> None:
-    """One line per mode and run: CPU per tick summed over the processes, missed deadlines,
-    the largest node p99."""
+def _median(values: list[float]) -> float:
+    return float(np.median(values)) if values else float("nan")
+
+
+def side_by_side(results: dict[str, dict[str, list[dict]]]) -> None:
+    """One line per mode and run: CPU per tick summed over the processes (median and min of
+    the repeats), missed deadlines (the most of any repeat; real time only: in lock-step a
+    command cannot be late), ticks/s, the largest node p99; then each single-process mode's
+    CPU as a ratio of the separate processes' in the same run."""
     print("== side by side (CPU ms per 10 ms tick, summed over the processes)")
     print(
-        f"  {'mode':34s} {'run':10s} {'procs':>5s} {'CPU/tick':>9s} {'missed':>7s} "
-        f"{'ticks':>6s} {'node p99 max':>13s}"
+        f"  {'mode':32s} {'run':10s} {'procs':>5s} {'CPU/tick med':>12s} {'min':>7s} "
+        f"{'n':>2s} {'missed':>7s} {'ticks/s':>8s} {'node p99 max':>13s}"
     )
+    cpu: dict[tuple[str, str], float] = {}
     for mode, runs in results.items():
-        for what, r in runs.items():
-            p99 = max((v["tick_ms_p99"] for v in r["node_tick_ms"].values()), default=float("nan"))
-            print(
-                f"  {mode:34s} {what:10s} {len(r['cpu_ms_per_tick']):5d} "
-                f"{r['cpu_ms_per_tick_total']:6.2f} ms {r['missed_deadlines']:7d} "
-                f"{r['ticks']:6d} {p99:10.2f} ms"
+        for what, rs in runs.items():
+            totals = [r["cpu_ms_per_tick_total"] for r in rs]
+            cpu[mode, what] = _median(totals)
+            p99 = max(
+                (v["tick_ms_p99"] for r in rs for v in r["node_tick_ms"].values()),
+                default=float("nan"),
             )
+            missed = f"{max(r['missed_deadlines'] for r in rs):d}" if what == "real time" else "-"
+            print(
+                f"  {mode:32s} {what:10s} {len(rs[0]['cpu_ms_per_tick']):5d} "
+                f"{cpu[mode, what]:9.2f} ms {min(totals):4.2f} ms {len(rs):2d} {missed:>7s} "
+                f"{_median([r['ticks_per_s'] for r in rs]):8.1f} {p99:10.2f} ms"
+            )
+    base = next(iter(results))
+    for mode, runs in list(results.items())[1:]:
+        print(
+            f"  {mode} / {base}: "
+            + ", ".join(
+                f"{what} {cpu[mode, what] / cpu[base, what]:.2f}x"
+                for what in runs
+                if (base, what) in cpu
+            )
+        )
+
+
+#: the modes bench/ros.py can run (--modes), with their keyword arguments of :func:`run`
+MODES = {
+    "processes": ("separate processes", {}),
+    "bus": ("single process, in-process bus", {"single_process": True}),
+    "dds": ("single process, DDS hand-off", {"single_process": True, "bus": False}),
+}
 
 
 def main() -> int:
@@ -262,6 +331,7 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="real-time walk (s)")
     parser.add_argument("--lockstep-samples", type=int, default=400)
     parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument("--skip-lockstep", action="store_true")
     parser.add_argument(
         "--normal-scheduler",
         action="store_true",
@@ -271,29 +341,40 @@ def main() -> int:
         "--single-process",
         action="store_true",
         help="also every node in one process (wpg_ros.runtime.container): with its in-process "
-        "bus, and with DDS between its nodes (--no-bus); all modes side by side",
+        "bus, and with DDS between its nodes (--no-bus); all modes side by side (= --modes "
+        "processes bus dds)",
+    )
+    parser.add_argument(
+        "--modes", nargs="+", choices=list(MODES), help="which suites to run (default: processes)"
+    )
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="run each mode N times, interleaved (a shared machine: the median and min are shown)",
     )
     opts = parser.parse_args()
+    keys = opts.modes or (list(MODES) if opts.single_process else ["processes"])
+    modes = {MODES[k][0]: MODES[k][1] for k in keys}
     print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
-    modes = {"separate processes": {}}
-    if opts.single_process:
-        modes["single process, in-process bus"] = {"single_process": True}
-        modes["single process, DDS hand-off"] = {"single_process": True, "bus": False}
-    results: dict[str, dict[str, dict]] = {m: {} for m in modes}
-    for mode, kw in modes.items():
-        r = run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples, **kw)
-        results[mode]["lock-step"] = r
-        report(f"lock-step, {mode}", r)
-    if not opts.skip_realtime:
-        # ~60 s of walking: 0.05 m per step
-        goal = (0.05 * opts.duration / 0.7, 0.05, 0.0)
-        sched = "normal scheduler" if opts.normal_scheduler else "SCHED_FIFO"
-        for mode, kw in modes.items():
-            r = run(True, goal, opts.duration, 0, opts.normal_scheduler, **kw)
-            results[mode]["real time"] = r
-            report(f"real time, {opts.duration:.0f} s, {sched}, {mode}", r)
-    if len(modes) > 1:
-        side_by_side(results)
+    results: dict[str, dict[str, list[dict]]] = {m: {} for m in modes}
+    # ~60 s of walking: 0.05 m per step
+    goal = (0.05 * opts.duration / 0.7, 0.05, 0.0)
+    sched = "normal scheduler" if opts.normal_scheduler else "SCHED_FIFO"
+    for rep in range(opts.repeat):
+        tag = f" (repeat {rep + 1} of {opts.repeat})" if opts.repeat > 1 else ""
+        if not opts.skip_lockstep:
+            for mode, kw in modes.items():
+                r = run(False, (1.0, 0.05, 0.0), 0.0, opts.lockstep_samples, **kw)
+                results[mode].setdefault("lock-step", []).append(r)
+                report(f"lock-step, {mode}{tag}", r)
+        if not opts.skip_realtime:
+            for mode, kw in modes.items():
+                r = run(True, goal, opts.duration, 0, opts.normal_scheduler, **kw)
+                results[mode].setdefault("real time", []).append(r)
+                report(f"real time, {opts.duration:.0f} s, {sched}, {mode}{tag}", r)
+    side_by_side(results)
+    print(f"load average {os.getloadavg()[0]:.1f} at the end")
     print("targets: 0 missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms")
     return 0
 

@@ -56,7 +56,7 @@ from wpg_msgs_py.topics import (
     LANDMARK,
     OBSTACLES,
 )
-from wpg_ros.runtime.node_base import WpgNode
+from wpg_ros.runtime.node_base import WpgNode, normal_scheduler
 
 
 class FootstepPlannerNode(WpgNode):
@@ -119,7 +119,8 @@ class FootstepPlannerNode(WpgNode):
             return
         obstacles, landmark = list(self.obstacles), self.landmark
 
-        def make(stance, first):
+        def make(stance, first):  # (in the search thread)
+            normal_scheduler()  # never at the SCHED_FIFO priority of the thread that made it
             try:
                 return plan_to_goal(
                     stance,

@@ -6,8 +6,8 @@ late recorder too; ``/clock`` is best-effort. Log time = receive time on the nod
 simulated time if ``use_sim_time``, like ``ros2 bag record --use-sim-time``); header stamps are
 untouched. The file is :class:`wpg_ros.recording.mcap_io.McapRosWriter`'s: complete on a stop
 (SIGINT/SIGTERM: a signal never interrupts a write, see
-:func:`wpg_ros.runtime.node_base.run_node`; the recorder takes no message after it and finishes
-the file), checked on close (what the file
+:func:`wpg_ros.runtime.node_base.run_node`; the recorder writes the messages it had received,
+takes no more and finishes the file), checked on close (what the file
 holds, per topic, equals what was written; otherwise an error and exit status 1, and the file
 stays ``<out>.tmp``). A recorder killed outright (SIGKILL) leaves ``<out>.tmp``:
 ``wpg bag recover <out>.tmp <out>`` keeps its whole messages.
@@ -85,10 +85,17 @@ class Recorder(Node):
         return on_message
 
     def close(self) -> None:
-        """Take no more messages, finish and check the MCAP file (idempotent). Raises
+        """Write the messages already received, take no more, finish and check the MCAP file
+        (idempotent). (On a stop the received messages wait in the readers: a recorder behind
+        a fast lock-step suite, the single-process one, would lose the walk's end.) Raises
         :class:`~wpg_ros.recording.mcap_io.McapError` if the file does not hold what was
         written (run_node: exit status 1)."""
         for sub in list(self.subscriptions):
+            try:
+                while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                    sub.callback(taken[0])
+            except Exception:  # the context is shut down: nothing left to take
+                pass
             self.destroy_subscription(sub)
         path = self.writer.close()
         self.get_logger().info(

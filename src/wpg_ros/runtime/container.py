@@ -20,11 +20,20 @@ queued and run by the executor after the callback that published them (never nes
 it), in publication order. Transient-local publishers keep their last
 ``depth`` messages for a local subscription made later, as DDS would.
 
-On a topic that a node of the container publishes, its nodes' subscriptions take their messages
-only from the bus: their DDS readers stay (on the graph) but are neither waited on nor their
-QoS events (so nao_hal's ``matched`` callback, its one-commander check, does not run), so a
-message from outside on such a topic is not taken. Topics that no container node publishes (the
-inputs: /goal_pose, /landmark, /cmd_vel, ...) come over DDS as usual.
+On a topic that a node of the container publishes, its nodes' subscriptions take the
+container's messages from the bus. Their DDS readers stay on the graph; the executor waits on
+one (and its QoS events: nao_hal's ``matched`` callback, its one-commander check) only while a
+publisher outside the container is matched with it (looked for every :data:`COLD_PERIOD_S`:
+its matched publishers outnumber the container's own), and then takes that publisher's
+messages, dropping the container's own that come back over DDS (the bytes it sent there,
+:class:`_Echoes`). Topics that no container node publishes (the inputs: /goal_pose, /landmark,
+/cmd_vel, ...) come over DDS as usual.
+
+The executor (:class:`ContainerExecutor`): the bus's deliveries run for
+:data:`DRAIN_BUDGET_S` at most between two looks at DDS and the timers, and the nodes'
+services and QoS events are in one wait every :data:`COLD_PERIOD_S` only (a parameter service
+answers within that; :attr:`LeanExecutor.cold_period`): of ~140 entities only the ~20 timers,
+waited readers and guard conditions are in the other waits (~200 -> ~40 us a wait).
 
 Per-node parameters are given as JSON (``--params-json``): ``--ros-args -p`` would set them
 for every node of the process.
@@ -40,6 +49,7 @@ import json
 import os
 import sys
 import threading
+import time
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -47,15 +57,56 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 
+from wpg_msgs_py.qos import deep
 from wpg_ros.runtime.executor import LeanExecutor, StopSignals
 
 _MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
 #: a transient-local publisher this shallow is a state topic: always published on DDS too
 LATCHED_DEPTH = 10
+#: the DDS history of the container's reliable volatile writers (see _deep_volatile)
+DEEP_WRITER = 1000
+#: ContainerExecutor: the services and QoS events of the nodes (~120 entities, ~150 us a wait)
+#: are in one wait every COLD_PERIOD_S only; outside publishers are looked for as often
+COLD_PERIOD_S = 0.1
+#: ContainerExecutor: the bus's deliveries run for this long at most before DDS and the timers
+#: get a look (lock-step's chain never ends on the bus); a wait costs ~40-200 us
+DRAIN_BUDGET_S = 0.002
+
+
+class _Echoes:
+    """The CDR bytes the container sent on DDS on a topic, as one of its own readers of that
+    topic will take them back (bounded by the reader's depth: older ones left its history)."""
+
+    __slots__ = ("count", "order", "order_max")
+
+    def __init__(self, depth: int) -> None:
+        self.count: dict[bytes, int] = {}
+        self.order: collections.deque = collections.deque()
+        self.order_max = max(depth, 1)
+
+    def add(self, data: bytes) -> None:
+        if len(self.order) >= self.order_max:
+            self._forget(self.order.popleft())
+        self.order.append(data)
+        self.count[data] = self.count.get(data, 0) + 1
+
+    def take(self, data: bytes) -> bool:
+        """True if ``data`` is one of ours (and it is counted off)."""
+        if data not in self.count:
+            return False
+        self._forget(data)
+        return True
+
+    def _forget(self, data: bytes) -> None:
+        n = self.count.get(data, 0) - 1
+        if n > 0:
+            self.count[data] = n
+        else:
+            self.count.pop(data, None)
 
 
 class InProcessBus:
@@ -69,8 +120,17 @@ class InProcessBus:
         self._queue: collections.deque = collections.deque()
         self._owner = threading.get_ident()  # the executor's thread
         self._wake: Callable[[], None] | None = None
+        #: id(sub) -> what the container sent on DDS that this local reader will see again
+        self._echoes: dict[int, _Echoes] = {}
+        #: ids of the local subscriptions with a publisher outside the container: their DDS
+        #: readers are waited on too (:meth:`refresh_outside`)
+        self.open: set[int] = set()
+        #: opened at the last look: their data waits until their QoS events (nao_hal's
+        #: `matched`) have run, as a process's reader matched at discovery would have them
+        self.fresh: set[int] = set()
         self.delivered = 0
         self.dds_published = 0
+        self.outside_taken = 0
 
     # -- the nodes' entities (called by BusNode) ---------------------------------------------
     def add_publisher(self, pub) -> None:
@@ -94,6 +154,7 @@ class InProcessBus:
     def add_subscription(self, sub) -> None:
         topic = sub.topic_name
         self.subscriptions[topic].append(sub)
+        self._echoes[id(sub)] = _Echoes(sub.qos_profile.depth)
         latched = self._latched.get(topic)
         if latched and sub.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
             self._queue.extend((sub, data) for data in latched)
@@ -102,15 +163,52 @@ class InProcessBus:
         for subs in self.subscriptions.values():
             if sub in subs:
                 subs.remove(sub)
+        self._echoes.pop(id(sub), None)
+        self.open.discard(id(sub))
+        self.fresh.discard(id(sub))
 
     def is_local(self, sub) -> bool:
         """True if ``sub`` takes its messages from the bus (a container node publishes its
-        topic), not from DDS."""
+        topic): its DDS reader is waited on only while a publisher outside is matched."""
         return bool(self.publishers.get(sub.topic_name))
+
+    def waited(self, sub) -> bool:
+        """Whether the executor waits on the DDS reader of ``sub``."""
+        return id(sub) in self.open or not self.is_local(sub)
+
+    def refresh_outside(self) -> bool:
+        """Open the local subscriptions matched with a publisher outside the container (its
+        own publishers of the topic are matched too), close the others. True if that changed
+        which readers are waited on."""
+        now = set()
+        for topic, subs in self.subscriptions.items():
+            own = len(self.publishers.get(topic, ()))
+            if own:
+                now.update(id(s) for s in subs if s.get_publisher_count() > own)
+        changed = now != self.open
+        self.fresh |= now - self.open
+        self.open = now
+        return changed
+
+    def take(self, sub):
+        """(message, info) of a local subscription's DDS reader: a message from outside, or
+        None (nothing, or the container's own message coming back)."""
+        if id(sub) in self.fresh:
+            return None  # (ContainerExecutor: after its events)
+        taken = sub.handle.take_message(sub.msg_type, True)
+        if taken is None:
+            return None
+        data, info = taken
+        echoes = self._echoes.get(id(sub))
+        if echoes is not None and echoes.take(data):
+            return None
+        self.outside_taken += 1
+        return (data if sub.raw else deserialize_message(data, sub.msg_type)), info
 
     # -- publishing -------------------------------------------------------------------------------
     def publish(self, pub, topic: str, dds_publish, msg, latched: bool, always: bool) -> None:
         subs = self.subscriptions.get(topic)
+        data = None
         if subs or latched:
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
             if latched:
@@ -120,8 +218,12 @@ class InProcessBus:
                 if self._wake is not None and threading.get_ident() != self._owner:
                     self._wake()
         # on DDS when someone outside the container listens (the container's own readers of the
-        # topic are matched too)
+        # topic are matched too, and each takes the message back: an echo, dropped)
         if always or pub.get_subscription_count() > len(subs or ()):
+            if subs:
+                echoes = self._echoes
+                for sub in subs:
+                    echoes[id(sub)].add(data)
             dds_publish(msg)
             self.dds_published += 1
 
@@ -129,23 +231,50 @@ class InProcessBus:
     def pending(self) -> bool:
         return bool(self._queue)
 
-    def drain(self, stopped: Callable[[], bool]) -> None:
-        """Run the deliveries queued so far (FIFO); those they queue wait for the next round,
-        after a look at DDS and the timers (lock-step, the tick's chain never ends on the bus
-        alone: a drain to empty would never take a /goal_pose)."""
+    def drain(self, stopped: Callable[[], bool], budget_s: float = 0.0) -> None:
+        """Run the deliveries queued, round by round (FIFO: a round runs those queued before
+        it, the next those it queued), for ``budget_s`` at most (at least one round); the
+        rest waits for a look at DDS and the timers (lock-step, the tick's chain never ends on
+        the bus alone: a drain to empty would never take a /goal_pose)."""
         queue = self._queue
-        for _ in range(len(queue)):
-            if stopped():
+        end = time.monotonic() + budget_s
+        while queue:
+            for _ in range(len(queue)):
+                if stopped():
+                    return
+                sub, data = queue.popleft()
+                if sub.handle.pointer == 0:  # pragma: no cover - destroyed meanwhile
+                    continue
+                msg = data if sub.raw else deserialize_message(data, sub.msg_type)
+                self.delivered += 1
+                if sub._callback_type is _MESSAGE_ONLY:
+                    sub.callback(msg)
+                else:
+                    sub.callback(msg, {})
+            if time.monotonic() >= end:
                 return
-            sub, data = queue.popleft()
-            if sub.handle.pointer == 0:  # pragma: no cover - destroyed meanwhile
-                continue
-            msg = data if sub.raw else deserialize_message(data, sub.msg_type)
-            self.delivered += 1
-            if sub._callback_type is _MESSAGE_ONLY:
-                sub.callback(msg)
-            else:
-                sub.callback(msg, {})
+
+
+def _deep_volatile(args: tuple, kwargs: dict) -> tuple[tuple, dict]:
+    """create_publisher's arguments with a reliable volatile keep-last QoS made deep
+    (wpg_msgs_py.qos.deep): the container runs lock-step several times faster than the process
+    suite, and an outside reader (the recorder) behind by more than a depth-10 writer holds
+    lost samples. (A volatile writer's depth is not replayed to late readers, nor part of QoS
+    matching: nothing else changes.)"""
+    qos = args[2] if len(args) > 2 else kwargs.get("qos_profile")
+    if (
+        isinstance(qos, QoSProfile)
+        and qos.durability == DurabilityPolicy.VOLATILE
+        and qos.reliability == ReliabilityPolicy.RELIABLE
+        and qos.history == HistoryPolicy.KEEP_LAST
+        and qos.depth < DEEP_WRITER
+    ):
+        qos = deep(qos, DEEP_WRITER)
+        if len(args) > 2:
+            args = (*args[:2], qos, *args[3:])
+        else:
+            kwargs = {**kwargs, "qos_profile": qos}
+    return args, kwargs
 
 
 def bus_node_class(cls: type, bus: InProcessBus) -> type:
@@ -154,6 +283,7 @@ def bus_node_class(cls: type, bus: InProcessBus) -> type:
 
     class BusNode(cls):  # type: ignore[misc,valid-type]
         def create_publisher(self, *args, **kwargs):
+            args, kwargs = _deep_volatile(args, kwargs)
             pub = super().create_publisher(*args, **kwargs)
             bus.add_publisher(pub)
             return pub
@@ -173,8 +303,12 @@ def bus_node_class(cls: type, bus: InProcessBus) -> type:
 
 
 class ContainerExecutor(LeanExecutor):
-    """:class:`LeanExecutor` that also runs the bus's deliveries and does not wait on the
-    container's DDS readers of bus topics."""
+    """:class:`LeanExecutor` that also runs the bus's deliveries, waits on the container's DDS
+    readers of bus topics only while a publisher outside is matched (and drops its own
+    messages they take back), and has the nodes' services and QoS events in one wait every
+    :data:`COLD_PERIOD_S` (``cold_period``)."""
+
+    cold_period = COLD_PERIOD_S
 
     def __init__(self, *, context=None, stop: StopSignals | None = None, bus=None) -> None:
         super().__init__(context=context, stop=stop)
@@ -184,15 +318,34 @@ class ContainerExecutor(LeanExecutor):
             bus._owner = threading.get_ident()
 
     def _waited(self, sub) -> bool:
-        return self.bus is None or not self.bus.is_local(sub)
+        return self.bus is None or self.bus.waited(sub)
+
+    def _before_full_wait(self) -> None:
+        bus = self.bus
+        if bus is not None and bus.refresh_outside():
+            self._entities = None  # an outside publisher came or went: rebuild the wait
+            self._fresh_waited = bool(bus.fresh)  # this wait takes their events
+
+    _fresh_waited = False
+
+    def _take(self, sub):
+        bus = self.bus
+        if bus is not None and bus.is_local(sub):
+            return bus.take(sub)
+        return super()._take(sub)
 
     def _spin_once(self, timeout_sec: float | None) -> None:
         bus = self.bus
+        if bus is not None and bus.fresh and self._fresh_waited:
+            if self._tasks:  # the opened readers' events (as tasks) first, then their data
+                self._run_tasks()
+            bus.fresh.clear()
+            self._fresh_waited = False
         if bus is not None and bus.pending:
             timeout_sec = 0.0  # deliveries waiting: look at DDS without blocking
         super()._spin_once(timeout_sec)
         if bus is not None and bus.pending:
-            bus.drain(self._stopped)
+            bus.drain(self._stopped, DRAIN_BUDGET_S)
 
 
 # --------------------------------------------------------------------------- the process

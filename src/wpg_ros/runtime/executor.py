@@ -41,6 +41,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from rclpy.event_handler import EventHandler
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
@@ -71,33 +72,37 @@ class _Entities:
             self.clients += list(node.clients)
             self.services += list(node.services)
             self.waitables += [w for w in node.waitables if id(w) not in skip]
-        n_events = n_subs = n_guards = n_timers = n_clients = n_services = 0
-        for w in self.waitables:
-            c = w.get_num_entities()
-            n_subs += c.num_subscriptions
-            n_guards += c.num_guard_conditions
-            n_timers += c.num_timers
-            n_clients += c.num_clients
-            n_services += c.num_services
-            n_events += c.num_events
+        # the hot part (LeanExecutor.cold_period): timers, subscriptions, guard conditions and
+        # any waitable but a QoS-event handler
+        self.hot_waitables = [w for w in self.waitables if not isinstance(w, EventHandler)]
         self.wait_guards = self.guards + list(guards)
-        self.wait_set = _rclpy.WaitSet(
-            len(self.subs) + n_subs,
-            len(self.wait_guards) + n_guards,
-            len(self.timers) + n_timers,
-            len(self.clients) + n_clients,
-            len(self.services) + n_services,
-            n_events,
-            context.handle,
-        )
+        self.wait_set = self._wait_set(self.waitables, context, cold=True)
+        self.hot_wait_set = self._wait_set(self.hot_waitables, context, cold=False)
         self._sub_handles = [s.handle for s in self.subs]
         self._guard_handles = [g.handle for g in self.wait_guards]
         self._timer_handles = [t.handle for t in self.timers]
         self._client_handles = [c.handle for c in self.clients]
         self._service_handles = [s.handle for s in self.services]
 
-    def wait(self, timeout_ns: int):
-        ws = self.wait_set
+    def _wait_set(self, waitables, context, cold: bool):
+        """A wait set for these entities and ``waitables`` (``cold``: clients, services)."""
+        n = [len(self.subs), len(self.wait_guards), len(self.timers), 0, 0, 0]
+        if cold:
+            n[3], n[4] = len(self.clients), len(self.services)
+        for w in waitables:
+            c = w.get_num_entities()
+            n[0] += c.num_subscriptions
+            n[1] += c.num_guard_conditions
+            n[2] += c.num_timers
+            n[3] += c.num_clients
+            n[4] += c.num_services
+            n[5] += c.num_events
+        return _rclpy.WaitSet(*n, context.handle)
+
+    def wait(self, timeout_ns: int, full: bool = True):
+        """One wait on every entity (``full``) or on the hot ones only (no services, clients
+        or QoS events)."""
+        ws = self.wait_set if full else self.hot_wait_set
         ws.clear_entities()
         for h in self._sub_handles:
             ws.add_subscription(h)
@@ -105,11 +110,12 @@ class _Entities:
             ws.add_guard_condition(h)
         for h in self._timer_handles:
             ws.add_timer(h)
-        for h in self._client_handles:
-            ws.add_client(h)
-        for h in self._service_handles:
-            ws.add_service(h)
-        for w in self.waitables:
+        if full:
+            for h in self._client_handles:
+                ws.add_client(h)
+            for h in self._service_handles:
+                ws.add_service(h)
+        for w in self.waitables if full else self.hot_waitables:
             w.add_to_wait_set(ws)
         ws.wait(timeout_ns)
         return ws
@@ -236,9 +242,15 @@ class LeanExecutor(Executor):
     ``stop``: a :class:`StopSignals`; once it is requested the executor dispatches nothing more
     and :meth:`spin` returns (a signal wakes a wait at once)."""
 
+    #: None: every wait is on every entity. A period (s): the services, clients and QoS
+    #: events (the cold entities) are in one wait per period only, the others in every wait
+    #: (runtime.container: ~120 cold entities cost ~150 us a wait, several waits a tick)
+    cold_period: float | None = None
+
     def __init__(self, *, context=None, stop: StopSignals | None = None) -> None:
         super().__init__(context=context)
         self._entities: _Entities | None = None
+        self._next_full = 0.0  # (cold_period) monotonic time of the next full wait
         self._stop = stop
         self._stop_waker = None
         if stop is not None:
@@ -310,6 +322,14 @@ class LeanExecutor(Executor):
             self._tasks = [e for e in self._tasks if not e[0].done()]
         return bool(tasks)
 
+    def _before_full_wait(self) -> None:
+        """Called before each full wait when ``cold_period`` is set (a subclass may rebuild
+        its entities: ``self._entities = None``)."""
+
+    def _take(self, sub):
+        """(message, info) of subscription ``sub``, or None (nothing to take)."""
+        return sub.handle.take_message(sub.msg_type, sub.raw)
+
     def _call(self, callback, *args) -> None:
         result = callback(*args)
         if inspect.iscoroutine(result):  # an async callback: run it as rclpy would, as a Task
@@ -320,6 +340,17 @@ class LeanExecutor(Executor):
             return
         if self._tasks and self._run_tasks():
             timeout_sec = 0.0  # tasks in progress: look for work without blocking
+        full = True
+        if self.cold_period is not None:  # the cold entities: one wait a period
+            now = time.monotonic()
+            full = now >= self._next_full
+            if full:
+                self._next_full = now + self.cold_period
+                self._before_full_wait()
+            else:  # a hot wait lasts until the next full one at most
+                left = self._next_full - now
+                if timeout_sec is None or timeout_sec < 0 or timeout_sec > left:
+                    timeout_sec = left
         ents = self._entities
         if ents is None:
             with self._nodes_lock:
@@ -329,25 +360,27 @@ class LeanExecutor(Executor):
             )
         timeout_ns = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
         with self._context.handle:
-            ws = ents.wait(timeout_ns)
+            ws = ents.wait(timeout_ns, full)
         if self._is_shutdown or self._stopped():
             return  # a stop request: take nothing more
         if not self._context.ok():
             raise ExternalShutdownException()
         try:
-            self._dispatch(ents, ws)
+            self._dispatch(ents, ws, full)
         except Exception:
             if not self._context.ok():  # SIGINT/shutdown arrived mid-dispatch (takes and
                 raise ExternalShutdownException() from None  # publishes then fail): a stop
             raise
 
-    def _dispatch(self, ents: _Entities, ws) -> None:
+    def _dispatch(self, ents: _Entities, ws, full: bool = True) -> None:
         timers = ws.get_ready_entities("timer")
         subs = ws.get_ready_entities("subscription")
         guards = ws.get_ready_entities("guard_condition")
-        clients = ws.get_ready_entities("client")
-        services = ws.get_ready_entities("service")
-        ready_waitables = [w for w in ents.waitables if w.is_ready(ws)]
+        clients = ws.get_ready_entities("client") if full else ()
+        services = ws.get_ready_entities("service") if full else ()
+        ready_waitables = [
+            w for w in (ents.waitables if full else ents.hot_waitables) if w.is_ready(ws)
+        ]
 
         if timers:
             for tmr in ents.timers:
@@ -357,7 +390,7 @@ class LeanExecutor(Executor):
         if subs:
             for sub in ents.subs:
                 if sub.handle.pointer in subs:
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    taken = self._take(sub)
                     if taken is not None:
                         if sub._callback_type is _MESSAGE_ONLY:
                             self._call(sub.callback, taken[0])

@@ -16,6 +16,7 @@ from __future__ import annotations
 import gc
 import os
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -46,8 +47,26 @@ from wpg_ros.runtime.parameters import (
 SCHED_PARAM = "sched_priority"
 
 
+#: native ids of the threads that stay under the normal scheduler (:func:`normal_scheduler`)
+_NORMAL_THREADS: set[int] = set()
+
+
+def normal_scheduler() -> None:
+    """Put the calling thread under the normal scheduler (SCHED_OTHER) and keep it there when a
+    node of this process raises the others (:func:`set_realtime_priority`). A Linux thread
+    inherits its creator's policy: the footstep planner's search thread, made by a SCHED_FIFO
+    executor thread, would otherwise search at nao_hal's priority. Idempotent, cheap."""
+    tid = threading.get_native_id()
+    if tid in _NORMAL_THREADS:
+        return
+    _NORMAL_THREADS.add(tid)
+    if hasattr(os, "sched_setscheduler") and os.sched_getscheduler(0) != os.SCHED_OTHER:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))  # lowering: always allowed
+
+
 def set_realtime_priority(priority: int) -> str:
-    """Run every thread of this process (rclpy's, Fast DDS's) under SCHED_FIFO at ``priority``
+    """Run every thread of this process (rclpy's, Fast DDS's; not those that called
+    :func:`normal_scheduler`) under SCHED_FIFO at ``priority``
     (1–99; 0: leave the normal scheduler). A 100 Hz controller on a loaded machine needs it:
     under the normal scheduler a tick's chain of nodes waits behind whatever else runs
     (bench/ros.py). Returns '' or, when the system refuses (no CAP_SYS_NICE / rtprio limit),
@@ -58,7 +77,8 @@ def set_realtime_priority(priority: int) -> str:
         return f"{SCHED_PARAM} {priority}: SCHED_FIFO 1-99 only on Linux; normal scheduling"
     try:
         for tid in os.listdir("/proc/self/task"):
-            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+            if int(tid) not in _NORMAL_THREADS:
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, OSError) as exc:
         return (
             f"{SCHED_PARAM} {priority}: SCHED_FIFO refused ({exc.strerror or exc}; needs "
