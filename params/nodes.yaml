@@ -42,7 +42,7 @@ footstep_planner:
                              # > (N_L T + margin) / (T_ss + T_ds) so a replan always comes in time
     max_forward: 0.05        # step limits of the planner and /cmd_vel (wpg_core.planner.PlannerLimits)
     max_backward: 0.03
-    max_lateral: 0.02
+    max_lateral: 0.01        # the feet open to 0.12 m at most: params/planner.yaml step_y
     max_turn: 0.15
     separation: 0.1
 preview_controller:

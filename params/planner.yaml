@@ -8,9 +8,11 @@ step_x: {min: -0.03, max: 0.06, n: 4}     # m. Sources (../shared/reference/nao-
                                           # MaxStepX 0.05, MinStepX -0.025. 0.06 / -0.03: inside
                                           # all but ALMotion's conservative default, close to the
                                           # seed's 0.05 steps that the pattern generator walks.
-step_y: {min: 0.10, max: 0.14, n: 3}      # m between the soles: clipping min_step_y 0.088,
+step_y: {min: 0.10, max: 0.12, n: 3}      # m between the soles: clipping min_step_y 0.088,
                                           # max_step_y 0.16; ALMotion MaxStepY 0.14; 0.10 is the
-                                          # contract's stance width (side steps open up to 4 cm)
+                                          # contract's stance width (side steps open up to 2 cm:
+                                          # with the torso upright, 0.14 puts the swing ankle roll
+                                          # at its 25 deg limit and the PIK gives up the gaze)
 step_theta: {min: -0.15, max: 0.45, n: 5} # rad: clipping |theta| <= 0.5; validate_plan's 30 deg
                                           # (0.524) between the feet; ALMotion MaxStepTheta 0.35-0.52
 separation: 0.1        # m between the sole origins standing side by side at the goal (contract)

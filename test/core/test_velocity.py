@@ -68,7 +68,9 @@ def test_forward_twist_lands_dx_ahead_and_ends_side_by_side(nao, params):
     validate_plan(FootstepPlan(initial_stance(), steps), nao, params.com_height)
 
 
-@pytest.mark.parametrize("vy, first", [(0.02 / T_STEP, "left"), (-0.02 / T_STEP, "right")])
+@pytest.mark.parametrize(
+    "vy, first", [(LIM.max_lateral / T_STEP, "left"), (-LIM.max_lateral / T_STEP, "right")]
+)
 def test_side_twist_opens_then_closes_and_moves_the_mid_frame_dy_per_step(vy, first):
     steps = twist_steps(initial_stance(), Twist(vy=vy), T_STEP, LIM, n_steps=4)
     assert steps[0].side == first
@@ -78,7 +80,8 @@ def test_side_twist_opens_then_closes_and_moves_the_mid_frame_dy_per_step(vy, fi
         # hand integration: M_i = M_0 + i · (0, vy T)
         np.testing.assert_allclose(mid, [0.0, 0.05 + i * vy * T_STEP], atol=1e-12)
         gap = st_["left"].y - st_["right"].y
-        assert gap == pytest.approx(0.1 if i % 2 == 0 else 0.14, abs=1e-12)
+        # the feet open by 2 dy on the odd steps (the leading foot), close on the even ones
+        assert gap == pytest.approx(0.1 if i % 2 == 0 else 0.1 + 2 * LIM.max_lateral, abs=1e-12)
 
 
 def test_turn_twist_splays_then_closes_and_turns_the_mid_frame(nao, params):

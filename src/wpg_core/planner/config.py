@@ -23,7 +23,7 @@ class PlannerLimits:
 
     max_forward: float = 0.05  # m per step
     max_backward: float = 0.03  # m per step
-    max_lateral: float = 0.02  # m per step of the mid-stance frame (feet open by twice this)
+    max_lateral: float = 0.01  # m per step of the mid-stance frame (feet open by twice this)
     max_turn: float = 0.15  # rad per step
     separation: float = 0.1  # m between the sole origins standing side by side
 
@@ -94,7 +94,7 @@ class PlannerConfig:
     """params/planner.yaml, typed (the defaults are that file's values)."""
 
     step_x: StepRange = field(default_factory=lambda: StepRange(-0.03, 0.06, 4))
-    step_y: StepRange = field(default_factory=lambda: StepRange(0.10, 0.14, 3))
+    step_y: StepRange = field(default_factory=lambda: StepRange(0.10, 0.12, 3))
     step_theta: StepRange = field(default_factory=lambda: StepRange(-0.15, 0.45, 5))
     separation: float = 0.1
     margin: float = 0.02
