@@ -13,9 +13,14 @@
    sample (the nodes' own TickTimer, from /diagnostics), CPU per tick, and the CPU time the
    hypervisor took from this VM (steal) meanwhile.
 
-``--single-process``: the same runs with every node in one process too (wpg_ros.runtime.container,
-with its in-process bus and with DDS between its nodes), and a table of the modes side by side.
-CPU per tick is summed over the suite's processes (the probe of this process not counted).
+``--single-process`` (= ``--modes processes bus dds``): the same runs with every node in one
+process too (wpg_ros.runtime.container, with its in-process bus and with DDS between its
+nodes), all in one run, and a table of the modes side by side with each single-process mode's
+CPU per tick as a ratio of the separate processes'. CPU per tick is summed over the suite's
+processes (the probe of this process not counted), and split by thread (``main``: Python's, the
+nodes' work; ``dds.*``: Fast DDS's). ``--repeat N``: every mode N times, interleaved (the
+machine is shared: the table gives the median and the min of the repeats, the most missed
+deadlines of any).
 
 Targets (issue 4): zero missed deadlines at 100 Hz, p99 < 5 ms per node, first command < 100 ms
 after the goal, on a 2-core machine. The machine is shared: the load average is printed.

@@ -18,7 +18,10 @@ subscribes later. (A per-sample pipeline stream is transient local with depth 10
 reader matched after a sample went out does not get it from the container.) Deliveries are
 queued and run by the executor after the callback that published them (never nested inside
 it), in publication order. Transient-local publishers keep their last
-``depth`` messages for a local subscription made later, as DDS would.
+``depth`` messages for a local subscription made later, as DDS would. The reliable volatile
+writers get a deep DDS history (:data:`DEEP_WRITER`): the container runs lock-step several
+times faster than the process suite, and a recorder falling more than 10 samples behind lost
+samples of the depth-10 streams.
 
 On a topic that a node of the container publishes, its nodes' subscriptions take the
 container's messages from the bus. Their DDS readers stay on the graph; the executor waits on

@@ -15,7 +15,10 @@ of CPU per message, most of a node's budget at 100 Hz (bench/ros.py).
   guard conditions, clients, services, then waitables), each callback called directly: no
   ``Task``, no coroutine, no guard re-trigger;
 * ``create_task`` tasks and coroutine callbacks still run (as rclpy ``Task``s), so futures,
-  service clients and ``spin_until_future_complete`` keep working.
+  service clients and ``spin_until_future_complete`` keep working;
+* ``cold_period`` (off by default; runtime.container's executor sets it): the services,
+  clients and QoS-event handlers are in one wait per period only, the timers, subscriptions
+  and guard conditions in every wait (a wait costs ~30 us plus ~1 us an entity).
 
 Callback groups are not consulted: one thread runs everything, so nothing can overlap. The
 executor is the same wait on the same rcl entities as rclpy's, so discovery, QoS and
