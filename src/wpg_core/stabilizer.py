@@ -43,7 +43,16 @@ and the feed-forward joint targets q_ff of the next tick.
 
    (pitching forward, ω_e,y > 0, needs the CoP forward: the same sign as a forward error).
    Each foot's total correction is clamped to ±θ_max (pitch, roll).
-7. **Limits**: q = q_ff + δq, then q ∈ [q_prev − v_max T, q_prev + v_max T] (the joint
+7. **Swing height against the body's tilt** (ours): in single support the swing sole's estimated
+   height (step 1's base, the measured joints) below its planned one, Δz = z_ref − z_est (the
+   body rolling or pitching towards the swing foot lowers it, and it then lands early and
+   bounces on a stiff floor), raises it by
+
+       h ← h + a (K_h Δz − h),   a = T / (τ_h + T),   0 ≤ h ≤ h_max,
+
+   along the base's z axis (:class:`wpg_core.leg_offsets.LegOffsets`); h decays with τ_h in
+   double support and while |Δξ| > Δξ_gate (a push towards the swing foot must let it land).
+8. **Limits**: q = q_ff + δq, then q ∈ [q_prev − v_max T, q_prev + v_max T] (the joint
    velocity limits against the previous command) and q ∈ [lower, upper]
    (``NaoModel.lower/upper/velocity_limit``); ``clamped`` says a limit acted.
 
@@ -65,6 +74,7 @@ import pinocchio as pin
 from wpg_core import dcm
 from wpg_core.config import ParamsError, from_dict, read_yaml
 from wpg_core.joints import JOINT_NAMES
+from wpg_core.leg_offsets import LegOffsets
 from wpg_core.model import NaoModel
 from wpg_core.paths import PARAMS_DIR
 from wpg_core.zmp_estimation import zmp_from_fsr
@@ -99,17 +109,23 @@ class StabilizerParams:
     contact_load: float = 3.0
     double_support_damping: bool = False
     z_c: float | None = None
+    swing_height_gain: float = 0.0
+    swing_height_filter: float = 0.02
+    max_swing_raise: float = 0.01
+    swing_height_gate: float = 0.02
 
 
 def check_stabilizer_params(p: StabilizerParams, where: str) -> StabilizerParams:
     if not p.dcm_gain > 1.0 and p.enabled:
         raise StabilizerParamsError(f"{where}: dcm_gain must be > 1 (the DCM diverges otherwise)")
-    for key in ("velocity_filter", "leak", "swing_leak", "gyro_filter"):
+    for key in ("velocity_filter", "leak", "swing_leak", "gyro_filter", "swing_height_filter"):
         if not getattr(p, key) > 0.0:
             raise StabilizerParamsError(f"{where}: {key} must be > 0 s, got {getattr(p, key)}")
-    for key in ("max_dcm_error", "max_zmp_offset"):
+    for key in ("max_dcm_error", "max_zmp_offset", "max_swing_raise", "swing_height_gate"):
         if not getattr(p, key) >= 0.0:
             raise StabilizerParamsError(f"{where}: {key} must be >= 0 m, got {getattr(p, key)}")
+    if not p.swing_height_gain >= 0.0:
+        raise StabilizerParamsError(f"{where}: swing_height_gain must be >= 0")
     if min(p.max_ankle_offset) < 0.0 or min(p.cop_admittance) < 0.0:
         raise StabilizerParamsError(f"{where}: max_ankle_offset and cop_admittance must be >= 0")
     if p.z_c is not None and not p.z_c > 0.0:
@@ -167,6 +183,10 @@ class StabilizerOutput:
     ankle: np.ndarray = field(default_factory=lambda: np.zeros(4))  # R pitch, R roll, L p, L r
 
 
+def _other(side: str) -> str:
+    return "left" if side == "right" else "right"
+
+
 def _yaw(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
@@ -192,6 +212,7 @@ class Stabilizer:
             for s in SIDES
         }  # fmt: skip
         self._step_max = self.nao.velocity_limit * self.T
+        self._legs = LegOffsets(self.nao)
         self.reset()
 
     def reset(self) -> None:
@@ -203,6 +224,8 @@ class Stabilizer:
         self._cref_dot = np.zeros(2)
         self._R_ref_prev: np.ndarray | None = None
         self._gyro = np.zeros(2)
+        self._raise = 0.0  # h, m
+        self._raised = "left"  # the foot h applies to
         self.last_command: np.ndarray | None = None
 
     # -- helpers ---------------------------------------------------------------------------
@@ -341,7 +364,21 @@ class Stabilizer:
             cmd[ip] += total[0]
             cmd[ir] += total[1]
             ankle[2 * i : 2 * i + 2] = total
-        # 7. limits
+        # 7. the swing foot's height against the body's tilt
+        swing = _other(support) if reference.phase == "single" else None
+        drop = (
+            0.0 if swing is None else soles_ref[swing].translation[2] - soles[swing].translation[2]
+        )
+        held = swing is not None and float(np.linalg.norm(dxi)) <= p.swing_height_gate
+        self._raise += (T / (p.swing_height_filter + T)) * (
+            (p.swing_height_gain * drop if held else 0.0) - self._raise
+        )
+        self._raise = float(np.clip(self._raise, 0.0, p.max_swing_raise))
+        self._raised = swing if swing is not None else self._raised
+        if self._raise > 0.0:
+            up = R_B.T @ np.array([0.0, 0.0, self._raise])
+            cmd += self._legs.offsets(q_ff, {self._raised: up})
+        # 8. limits
         cmd, clamped = self._limit(cmd)
         self.last_command = cmd
         return StabilizerOutput(

@@ -161,3 +161,88 @@ def test_disturbance_effects_on_the_model(nao):
     push = _push(1.0, 90.0, 0.0)
     np.testing.assert_allclose(push.push_force(0.05), [0, 10.0, 0], atol=1e-12)
     assert not push.push_force(0.1).any()
+
+
+@pytest.fixture(scope="module")
+def walking_q(nao):
+    """The still stance at the walks' CoM height (knees bent ~1 rad; stance_q's 0.27 m is nearly
+    straight-legged, where a first-order leg solve is off by ~25 % at 4 mm)."""
+    from wpg_core.config import load_pattern_params
+    from wpg_core.footsteps import initial_stance
+    from wpg_core.ik import initial_configuration
+
+    feet = {s: f.se3() for s, f in initial_stance().items()}
+    return initial_configuration(nao, load_pattern_params().com_height, feet)
+
+
+def _rolled(nao, stance_q, roll):
+    """A single-support tick on the right foot, the IMU rolled by ``roll`` about x (world):
+    (measurement, reference, the left sole's drop below the plan, computed here)."""
+    import pinocchio as pin
+
+    meas, ref = _tick(nao, stance_q)
+    ref.phase = "single"
+    R_ref = pin.Quaternion(stance_q[6], *stance_q[3:6]).toRotationMatrix()
+    R_imu = pin.rpy.rpyToMatrix(roll, 0.0, 0.0) @ R_ref
+    meas.imu_orientation = pin.Quaternion(R_imu).coeffs().copy()
+    # the soles relative to the base (FK at the identity base), then placed as the robot's
+    # estimate places them: the support (right) sole at its planned pose, the base at R_imu
+    data = nao.model.createData()
+    pin.framesForwardKinematics(
+        nao.model, data, np.concatenate([[0, 0, 0, 0, 0, 0, 1.0], stance_q[7:]])
+    )
+    d = data.oMf[nao.frame_id["l_sole"]].translation - data.oMf[nao.frame_id["r_sole"]].translation
+    drop = float((R_ref @ d - R_imu @ d)[2])
+    return meas, ref, drop, R_imu
+
+
+@pytest.mark.parametrize("roll, raised", [(-0.005, True), (0.005, False)])
+def test_the_swing_foot_is_raised_by_its_estimated_drop(nao, walking_q, roll, raised):
+    """Step 7 on a hand-built case: the body rolled towards the left (swing) foot lowers it by
+    drop = [(R_ref − R_imu) (p_left − p_right)]_z (worked out above from the estimate's own
+    definition, eq. of step 1); the command raises that sole by K_h drop along the base's z
+    axis (FK of the commanded joints), and a roll away from it raises nothing (h >= 0)."""
+    import pinocchio as pin
+
+    params = stabilizer_params_from_dict(
+        {
+            "cop_admittance": [0.0, 0.0],
+            "gyro_gain": [0.0, 0.0],
+            "swing_height_gain": 2.0,
+            "swing_height_filter": 1e-12,  # a = 1: h = K_h drop at once
+            "max_swing_raise": 0.05,
+            "swing_height_gate": 1.0,
+        }
+    )
+    meas, ref, drop, R_imu = _rolled(nao, walking_q, roll)
+    assert (drop > 1e-5) == raised
+    out = Stabilizer(params, nao).step(meas, ref)
+    data = nao.model.createData()
+
+    def left(joints):
+        q = np.concatenate([[0, 0, 0, 0, 0, 0, 1.0], joints])
+        pin.framesForwardKinematics(nao.model, data, q)
+        return data.oMf[nao.frame_id["l_sole"]].translation.copy()
+
+    moved = left(out.command) - left(ref.command)
+    expected = R_imu.T @ np.array([0.0, 0.0, max(2.0 * drop, 0.0)])
+    np.testing.assert_allclose(moved, expected, atol=0.05 * abs(expected[2]) + 1e-9)
+    np.testing.assert_array_equal(out.command[:6], ref.command[:6])  # the right leg untouched
+
+
+def test_a_large_dcm_error_lets_the_swing_foot_down(nao, walking_q):
+    """Above swing_height_gate the raise target is 0 (a push towards the swing foot must let it
+    land): the same rolled tick with the gate at 0 leaves the command the feed-forward's."""
+    params = stabilizer_params_from_dict(
+        {
+            "cop_admittance": [0.0, 0.0],
+            "gyro_gain": [0.0, 0.0],
+            "swing_height_gain": 2.0,
+            "swing_height_filter": 1e-12,
+            "swing_height_gate": 0.0,
+        }
+    )
+    meas, ref, drop, _ = _rolled(nao, walking_q, -0.02)
+    assert drop > 1e-4
+    out = Stabilizer(params, nao).step(meas, ref)
+    np.testing.assert_array_equal(out.command, ref.command)
