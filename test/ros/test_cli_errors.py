@@ -80,6 +80,14 @@ def test_plan_bad_files(tmp_path, files, flag, bad):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("bad", ["binary.yaml", "syntax.yaml", "list.yaml", "unknown.yaml"])
+def test_demo_bad_planner_file(tmp_path, files, bad):
+    out = tmp_path / "out"
+    run = wpg("demo", "--planner", str(files[bad]), "--out", str(out))
+    assert_one_line_error(run, "--planner", f"{files[bad]}")
+    assert not out.exists()
+
+
 def test_simulate_bad_physics_file(tmp_path, files):
     out = tmp_path / "out"
     run = wpg(

@@ -6,6 +6,11 @@ obstacle file, the backend) before starting anything, then runs the walk with th
 robot stands still, record, stop every process) and prints the summary
 (:func:`wpg_ros.recording.summary.demo_text`).
 
+``--planner FILE`` (e.g. ``params/planner_fast.yaml``): the planner file's pace (its ``pace``:
+t_ss, t_ds, z_c, swing height) for every node, written to ``OUT/pattern.yaml`` (params/pattern.yaml
+with those keys) and given to each node as ``pattern_params``, and its ``cmd_vel`` step limits to
+footstep_planner.
+
 ``--closed-loop`` (default ``--open-loop``): the stabilizer node corrects pik_stage2's
 feed-forward from the robot's sensors (``--stabilizer FILE``, default params/stabilizer.yaml);
 it needs a backend with sensors (``--backend mujoco`` or ``lola``).
@@ -35,7 +40,7 @@ def _finite3(values, what: str) -> np.ndarray:
     return v
 
 
-def check_inputs(goal, landmark, obstacles=None, warnings=None):
+def check_inputs(goal, landmark, obstacles=None, warnings=None, pattern=None, limits=None):
     """Refuse bad input before any process starts (ValueError / FootstepError, one line);
     ``goal=None``: a velocity walk (nothing to plan here); ``landmark=None``: the pattern
     parameters' (``params/pattern.yaml`` ``landmark``). Returns (goal, landmark) as arrays.
@@ -46,7 +51,8 @@ def check_inputs(goal, landmark, obstacles=None, warnings=None):
     ``goal``; the initial stance for a velocity walk) is refused, one behind the robot is
     walked with the head at the nearest direction it can face (``warnings``, a list, gets the
     warning; the head_tracker node also WARNs on /diagnostics); more steps or a longer walk
-    than ``params/pattern.yaml`` ``limits`` allow are refused."""
+    than ``params/pattern.yaml`` ``limits`` allow are refused. ``pattern`` / ``limits``: the
+    pattern parameters and planner step limits of the run (default: params/)."""
     from wpg_core.config import load_pattern_params
     from wpg_core.footsteps import FootstepPlan, initial_stance
     from wpg_core.model import NaoModel
@@ -54,13 +60,14 @@ def check_inputs(goal, landmark, obstacles=None, warnings=None):
     from wpg_core.zmp_reference import build_timeline
     from wpg_ros.cli.generate import GenerateError, check_landmark_along, check_walk_limits
 
-    pattern, nao = load_pattern_params(None), NaoModel()
+    pattern = pattern if pattern is not None else load_pattern_params(None)
+    nao = NaoModel()
     landmark = _finite3(pattern.landmark if landmark is None else landmark, "--landmark")
     plan = FootstepPlan(initial=initial_stance(), steps=[])
     if goal is not None:
         goal = _finite3(goal, "--goal")
         obs = obstacles_from_dict({"obstacles": obstacles}) if obstacles else ()
-        plan = plan_to_goal(initial_stance(), goal, pattern, nao, obstacles=obs)
+        plan = plan_to_goal(initial_stance(), goal, pattern, nao, limits, obstacles=obs)
         if not plan.steps:
             raise ValueError(f"--goal {goal.tolist()} is where the robot already stands")
     try:
@@ -75,29 +82,81 @@ def check_inputs(goal, landmark, obstacles=None, warnings=None):
     return goal, landmark
 
 
-def _cmd_vel_clipped(cmd_vel) -> str | None:
-    """What the footstep_planner node (its parameters in params/nodes.yaml) clips of the twist
-    (:func:`wpg_core.velocity.clip_report`), or None."""
-    from wpg_core.config import load_pattern_params
+def _node_limits():
+    """The footstep_planner node's step limits (params/nodes.yaml)."""
     from wpg_core.paths import PARAMS_DIR
     from wpg_core.planner import PlannerLimits
-    from wpg_core.velocity import Twist, clip_report
     from wpg_ros.runtime.parameters import load_params_section
 
-    node = load_params_section(PARAMS_DIR / "nodes.yaml", "footstep_planner")
-    timing = load_pattern_params(None).timing
-    return clip_report(
-        Twist(*map(float, cmd_vel)), PlannerLimits.from_dict(node), timing.t_ss + timing.t_ds
+    return PlannerLimits.from_dict(
+        load_params_section(PARAMS_DIR / "nodes.yaml", "footstep_planner")
     )
 
 
-def _check_cmd_vel_time(seconds: float) -> None:
-    """CliError if a velocity walk of ``seconds`` would be longer than params/pattern.yaml
-    ``limits.max_duration``."""
-    from wpg_core.config import load_pattern_params
+def _cmd_vel_clipped(cmd_vel, pattern, limits) -> str | None:
+    """What the footstep_planner node clips of the twist (:func:`wpg_core.velocity.clip_report`)
+    at the run's pace and step limits, or None."""
+    from wpg_core.velocity import Twist, clip_report
+
+    timing = pattern.timing
+    return clip_report(Twist(*map(float, cmd_vel)), limits, timing.t_ss + timing.t_ds)
+
+
+def load_pace(path):
+    """(pattern parameters, step limits) of ``wpg demo --planner FILE``: params/pattern.yaml with
+    the file's ``pace``, and its ``cmd_vel`` limits (or the node's); CliError in one line."""
+    from wpg_core.config import ParamsError, load_pattern_params
+    from wpg_core.footsteps import OVERRIDE_KEYS
+    from wpg_core.planner.config import load_planner_config
     from wpg_ros.cli.errors import CliError
 
-    limit = load_pattern_params(None).limits.max_duration
+    pattern = load_pattern_params(None)
+    if path is None:
+        return pattern, _node_limits()
+    try:
+        cfg = load_planner_config(path)
+        overrides = {OVERRIDE_KEYS[k]: v for k, v in cfg.pace.overrides().items()}
+        limits = cfg.cmd_vel_limits() if cfg.cmd_vel is not None else _node_limits()
+        return pattern.replace(**overrides), limits
+    except (ParamsError, OSError, ValueError) as exc:
+        raise CliError(f"--planner {path}: {exc}") from None
+
+
+def _pace_params(out: Path, pattern, limits) -> dict[str, dict]:
+    """Write OUT/pattern.yaml (the run's pattern parameters) and the ``-p`` overrides that make
+    every node use it, and footstep_planner the step limits."""
+    import dataclasses
+
+    import yaml
+
+    from wpg_core.paths import PARAMS_DIR
+    from wpg_ros.runtime.launch import NODES
+    from wpg_ros.runtime.parameters import load_params_section
+
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "pattern.yaml"
+    text = yaml.safe_dump(dataclasses.asdict(pattern), sort_keys=False)
+    path.write_text(
+        "# wpg demo --planner: params/pattern.yaml with the planner file's pace\n" + text
+    )
+    params: dict[str, dict] = {}
+    for name in NODES:
+        try:
+            section = load_params_section(PARAMS_DIR / "nodes.yaml", name)
+        except KeyError:
+            continue
+        if "pattern_params" in section:
+            params[name] = {"pattern_params": str(path.resolve())}
+    params.setdefault("footstep_planner", {}).update(dataclasses.asdict(limits))
+    return params
+
+
+def _check_cmd_vel_time(seconds: float, pattern) -> None:
+    """CliError if a velocity walk of ``seconds`` would be longer than params/pattern.yaml
+    ``limits.max_duration``."""
+    from wpg_ros.cli.errors import CliError
+
+    limit = pattern.limits.max_duration
     if seconds > limit:
         raise CliError(
             f"--cmd-vel-time {seconds:g}: longer than the limit of {limit:g} s "
@@ -105,7 +164,7 @@ def _check_cmd_vel_time(seconds: float) -> None:
         )
 
 
-def start_posture() -> list[float]:
+def start_posture(pattern=None) -> list[float]:
     """The 22 joint angles of the still stance the PIK nodes start from (pik_solver), so that the
     robot (nao_hal's backend) starts there rather than at the zero posture."""
     from wpg_core.config import load_pattern_params
@@ -113,7 +172,8 @@ def start_posture() -> list[float]:
     from wpg_core.model import NaoModel
     from wpg_core.pattern import standing_configuration
 
-    pattern, nao = load_pattern_params(None), NaoModel()
+    pattern = pattern if pattern is not None else load_pattern_params(None)
+    nao = NaoModel()
     q0 = standing_configuration(nao, PrioritizedIK(nao, pattern.ik), pattern)
     return [float(v) for v in q0[7:]]
 
@@ -156,6 +216,7 @@ def _run_demo(args, signals) -> int:
         except BackendError:
             raise CliError("--backend mujoco: the mujoco backend is not available") from None
     stabilizer_params = _check_loop(args)
+    pattern, limits = load_pace(getattr(args, "planner", None))
     obstacles = None
     if args.obstacles:
         from wpg_core.config import ParamsError, read_yaml
@@ -176,16 +237,18 @@ def _run_demo(args, signals) -> int:
             raise CliError(str(exc)) from None
         if not (math.isfinite(args.cmd_vel_time) and args.cmd_vel_time > 0):
             raise CliError(f"--cmd-vel-time {args.cmd_vel_time}: must be > 0 s")
-        clipped = _cmd_vel_clipped(cmd_vel)
+        clipped = _cmd_vel_clipped(cmd_vel, pattern, limits)
         if clipped:
             print(f"wpg demo: warning: --cmd-vel {cmd_vel.tolist()}: {clipped}", file=sys.stderr)
-        _check_cmd_vel_time(args.cmd_vel_time)
+        _check_cmd_vel_time(args.cmd_vel_time, pattern)
     try:
         goal, landmark = check_inputs(
             None if cmd_vel is not None else args.goal,
             args.landmark,
             obstacles=obstacles,
             warnings=warnings,
+            pattern=pattern,
+            limits=limits,
         )
     except (ValueError, FootstepError) as exc:
         raise CliError(str(exc)) from None
@@ -194,6 +257,7 @@ def _run_demo(args, signals) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {out}: exists and is not a directory")
+    node_params = _pace_params(out, pattern, limits) if getattr(args, "planner", None) else None
     try:
         summary = run_suite(
             out,
@@ -207,7 +271,7 @@ def _run_demo(args, signals) -> int:
             plots=True,
             hal_params={
                 "backend": args.backend,
-                "initial_posture": start_posture(),
+                "initial_posture": start_posture(pattern),
                 **({"lola_socket": args.lola_socket} if args.backend == "lola" else {}),
             },
             signals=signals,
@@ -215,6 +279,8 @@ def _run_demo(args, signals) -> int:
             single_process=args.single_process,
             closed_loop=args.closed_loop,
             stabilizer_params=stabilizer_params,
+            node_params=node_params,
+            pattern_params=out / "pattern.yaml" if node_params else None,
         )
     except DemoError as exc:
         print(f"wpg demo: error: {exc}", file=sys.stderr)
@@ -333,6 +399,13 @@ def add_parser(sub) -> None:
         action="store_true",
         help="every node in one process on one executor, with in-process hand-off "
         "(wpg_ros.runtime.container; ~1/3 of the CPU); default: each node its own process",
+    )
+    p.add_argument(
+        "--planner",
+        default=None,
+        metavar="FILE",
+        help="a planner YAML whose pace and /cmd_vel limits the suite walks at "
+        "(e.g. params/planner_fast.yaml: 20 cm/s); written to OUT/pattern.yaml",
     )
     p.add_argument("--timeout", type=float, default=600.0, help="give up after this many s")
     p.add_argument("--out", default="demo_out", help="output directory (default demo_out)")

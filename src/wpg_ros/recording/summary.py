@@ -40,10 +40,11 @@ def _measured_figures(run: RecordedRun, result, start: int) -> dict:
     return out
 
 
-def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
+def summary_from_run(run: RecordedRun, plots_dir: Path | None = None, pattern=None) -> dict:
     """The contract's summary.json of a recorded suite run (over the executed plan);
-    ``plots_dir``: also the offline figures, drawn from what was recorded. Raises
-    :class:`RecordingError` when the plan or a sample of the walk is missing."""
+    ``plots_dir``: also the offline figures, drawn from what was recorded; ``pattern``: the
+    run's pattern parameters (default params/pattern.yaml). Raises :class:`RecordingError`
+    when the plan or a sample of the walk is missing."""
     from wpg_core.config import load_pattern_params
     from wpg_core.metrics import joint_limit_violations, summarize
     from wpg_core.model import NaoModel
@@ -51,7 +52,7 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
     from wpg_core.swing import feet_trajectories
     from wpg_core.zmp_reference import build_timeline, phase_kinds, support_sides, zmp_reference
 
-    p = load_pattern_params(None)
+    p = pattern if pattern is not None else load_pattern_params(None)
     nao = NaoModel()
     path, plan, start = run.path, run.plan, run.plan_start
     if plan is None or start is None:
@@ -119,9 +120,9 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None) -> dict:
     return summary
 
 
-def summary_from_mcap(path, plots_dir: Path | None = None) -> dict:
+def summary_from_mcap(path, plots_dir: Path | None = None, pattern=None) -> dict:
     """:func:`summary_from_run` of the recording at ``path``."""
-    return summary_from_run(read_run(path), plots_dir)
+    return summary_from_run(read_run(path), plots_dir, pattern)
 
 
 # --------------------------------------------------------------------------- printed text

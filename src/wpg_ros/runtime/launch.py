@@ -381,8 +381,12 @@ def run_suite(
     foxglove_port: int | None = None,
     closed_loop: bool = False,
     stabilizer_params=None,
+    pattern_params=None,
 ) -> dict:
     """Run the suite once; returns the summary dict (also written to ``out/summary.json``).
+
+    ``pattern_params``: a pattern YAML the nodes were given (``node_params``' ``pattern_params``,
+    ``wpg demo --planner``), for the summary; default params/pattern.yaml.
 
     1. starts nao_hal (lock-step simulated time, or ``realtime``), the six pipeline nodes and
        the recorder, each as its own process (a ProcessGroup in a DDS domain of its own:
@@ -443,7 +447,7 @@ def run_suite(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    pattern = load_pattern_params(None)
+    pattern = load_pattern_params(pattern_params)
     if landmark is None:
         landmark = pattern.landmark
     t_ns = period_ns(pattern)
@@ -599,7 +603,7 @@ def run_suite(
     if not mcap_path.is_file():
         raise DemoError(f"{mcap_path} was not written")
     try:
-        summary = summary_from_mcap(mcap_path, out / "plots" if plots else None)
+        summary = summary_from_mcap(mcap_path, out / "plots" if plots else None, pattern)
     except RecordingError as exc:
         raise DemoError(str(exc)) from None
     summary["compute_time_s"] = compute
