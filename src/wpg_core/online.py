@@ -107,6 +107,9 @@ class WalkSchedule:
         """
         new = self._arrays(plan, start)
         old = self.walk if self.walk is not None and self.walk.end > frontier else None
+        if old is None and self.walk is not None:  # a finished walk: it left the robot here
+            self.stance = self._final_stance(self.walk)
+            self.walk = None
         if old is None:
             if start < frontier:
                 raise ScheduleError(
@@ -135,8 +138,6 @@ class WalkSchedule:
                     "replan changes samples already computed (it must keep the "
                     "walked footsteps and change only after the next boundary)"
                 )
-        if self.walk is not None and old is None:
-            self.stance = self._final_stance(self.walk)
         self.walk = new
 
     @staticmethod

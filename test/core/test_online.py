@@ -35,3 +35,33 @@ def test_zmp_window_equals_the_samples_across_idle_walk_and_end():
     soles = plan.soles()
     assert np.allclose(last, 0.5 * (soles[-1].position + soles[-2].position), atol=1e-12)
     assert np.linalg.norm(last - schedule.zmp_window(0, 1)[0]) > 0.05
+
+
+def test_a_second_walk_starts_from_where_the_first_one_ended():
+    """After a walk has ended (frontier past its end), a new plan must start from that walk's
+    last two soles, not from the stance before it (the preview controller refused a second goal
+    after a finished walk)."""
+    import pytest
+
+    from wpg_core.footsteps import FootstepPlan
+    from wpg_core.online import ScheduleError
+
+    params = load_pattern_params()
+    schedule = WalkSchedule(params, initial_stance())
+    first = plan_from_table(
+        FootstepTable(steps=STEPS, landmark=np.zeros(3), overrides={}, source="test")
+    )
+    schedule.set_plan(first, 10, 0)
+    end = schedule.walk.end
+    soles = first.soles()
+    ended = {soles[-1].side: soles[-1], soles[-2].side: soles[-2]}
+    again = plan_from_table(
+        FootstepTable(steps=STEPS[1:], landmark=np.zeros(3), overrides={}, source="test"),
+        initial=ended,
+    )
+    with pytest.raises(ScheduleError, match="robot stands at"):  # from the old stance: refused
+        schedule.set_plan(FootstepPlan(initial_stance(), again.steps), end + 5, end + 5)
+    schedule.set_plan(again, end + 5, end + 5)
+    assert schedule.walk.start == end + 5
+    for side in ("left", "right"):  # standing before it on the first walk's final soles
+        np.testing.assert_array_equal(schedule.sample(end + 2).feet[side][:2], ended[side].position)
