@@ -102,6 +102,8 @@ zmp_estimator:
     use_sim_time: false
     pattern_params: ""
     model_params: ""
+    joints_topic: /joint_commands  # the stage-2 motion /wpg/zmp/real is of (wpg demo --closed-loop:
+                                   # /wpg/joint_commands/feedforward, the pattern's, not the corrected)
 head_tracker:
   ros__parameters:
     use_sim_time: false
@@ -148,6 +150,7 @@ descriptors:
     accept_orientation: {description: "... and its orientation errors below this (rad)", range: [0.0, 3.15]}
     accept_gaze: {description: "... and its gaze error below this (rad)", range: [0.0, 3.15]}
     output_topic: {description: "stage 2: where the joint commands go (closed loop: the stabilizer's input)", choices: [/joint_commands, /wpg/joint_commands/feedforward]}
+    joints_topic: {description: "zmp_estimator: the stage-2 joint motion of /wpg/zmp/real", choices: [/joint_commands, /wpg/joint_commands/feedforward]}
     stabilizer_params: {description: "stabilizer parameter YAML; '' = params/stabilizer.yaml"}
     sensor_timeout: {description: "s of sample time without a sensor reading: missing, fall back to feed-forward", range: [0.001, 10.0]}
     sensor_wait: {description: "s (wall) a tick waits for a late sensor reading once its first came", range: [0.0, 1.0]}

@@ -4,7 +4,9 @@ Two streams, each a JointState + a base PoseStamped paired by stamp:
 
 * stage 1: ``/wpg/stage1/joint_positions`` + ``/wpg/stage1/base_pose`` -> ``/wpg/zmp/real_stage1``
   (ZMP_real1, fed back to preview_controller's stage 2);
-* final: ``/joint_commands`` + ``/wpg/base_pose`` -> ``/wpg/zmp/real``.
+* final: ``/joint_commands`` (``joints_topic``; closed loop: the feed-forward
+  ``/wpg/joint_commands/feedforward``, the pattern's stage-2 motion) + ``/wpg/base_pose`` ->
+  ``/wpg/zmp/real``.
 
 ZMP of sample j from q(j − 1), q(j), q(j + 1) with central differences, exactly the formula of
 the offline ``wpg_core.pattern.walk_zmp``; the first sample of a stream uses q(−1) = q(0) (the
@@ -30,6 +32,7 @@ from wpg_msgs_py.topics import (
     BASE_POSE_MEASURED,
     FSR,
     JOINT_COMMANDS,
+    JOINT_COMMANDS_FEEDFORWARD,
     JOINT_STATES,
     STAGE1_BASE,
     STAGE1_JOINTS,
@@ -55,9 +58,10 @@ class ZmpEstimatorNode(WpgNode):
         self.pub_measured = self.publisher(ZMP_MEASURED)
         self._deep_subscription(FSR, self._measured_cb("fsr"))
         self._measured_subs = None  # /joint_states, measured base: from the first FSR reading
+        final = {t.name: t for t in (JOINT_COMMANDS, JOINT_COMMANDS_FEEDFORWARD)}
         for stage, (jt, bt) in {
             1: (STAGE1_JOINTS, STAGE1_BASE),
-            2: (JOINT_COMMANDS, BASE_POSE),
+            2: (final[self.params["joints_topic"]], BASE_POSE),
         }.items():  # CDR bytes
             self._deep_subscription(jt, self._part_cb(stage, "joints"))
             self._deep_subscription(bt, self._part_cb(stage, "base"))

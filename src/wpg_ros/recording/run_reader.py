@@ -27,7 +27,8 @@ class RecordingError(ValueError):
 class RecordedRun:
     """What a ``run.mcap`` holds, per sample.
 
-    ``series[topic][k]``: the value at sample k: ``/joint_commands`` the 22 joint angles,
+    ``series[topic][k]``: the value at sample k: ``/joint_commands`` (and the closed loop's
+    ``/wpg/joint_commands/feedforward``) the 22 joint angles,
     ``/wpg/base_pose`` and ``/wpg/base_pose/measured`` (x, y, z, qx, qy, qz, qw), every
     PointStamped topic its (x, y, z). ``plan`` and ``plan_start``: the last ``/wpg/footsteps``
     (a FootstepPlan) and its start sample (its stamp / T); ``landmark``: the last
@@ -88,7 +89,7 @@ def read_run(path: str | os.PathLike, topics=None, sample_ns: int | None = None)
         if not hasattr(msg, "header"):
             continue
         try:
-            if topic == "/joint_commands":
+            if topic in ("/joint_commands", "/wpg/joint_commands/feedforward"):
                 value = joint_positions(msg)
             elif topic in ("/wpg/base_pose", "/wpg/base_pose/measured"):
                 value = base_from_msg(msg)

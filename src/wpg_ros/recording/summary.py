@@ -71,7 +71,9 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None, pattern=No
         a = np.array([d[k] for k in ks])
         return a[:, :dim] if dim else a
 
-    q = np.hstack([arr("/wpg/base_pose"), arr("/joint_commands")])
+    # the stage-2 motion: the feed-forward where a stabilizer corrected /joint_commands
+    final = "/wpg/joint_commands/feedforward"
+    q = np.hstack([arr("/wpg/base_pose"), arr(final if run.topic(final) else "/joint_commands")])
     ones = np.ones(n, dtype=bool)
     s1 = StageResult(
         com=arr("/wpg/com/reference"),

@@ -72,12 +72,14 @@ RECORD_CLOSED_LOOP = (
 
 def closed_loop_params(stabilizer_params=None) -> dict[str, dict]:
     """The ``-p`` overrides that put the stabilizer in the loop: pik_stage2's commands become
-    its feed-forward input; ``stabilizer_params``: its YAML (None: params/stabilizer.yaml)."""
+    its feed-forward input (and the stage-2 motion zmp_estimator's /wpg/zmp/real is of);
+    ``stabilizer_params``: its YAML (None: params/stabilizer.yaml)."""
     from wpg_msgs_py.topics import JOINT_COMMANDS_FEEDFORWARD
 
     stab = {"stabilizer_params": str(stabilizer_params)} if stabilizer_params else {}
     return {
         "pik_stage2": {"output_topic": JOINT_COMMANDS_FEEDFORWARD.name},
+        "zmp_estimator": {"joints_topic": JOINT_COMMANDS_FEEDFORWARD.name},
         "stabilizer": stab,
     }
 
