@@ -20,10 +20,11 @@ min_load: 5.0                 # N, total FSR load below which the FSR ZMP is not
 contact_load: 3.0             # N, a foot with less FSR load is not damped (in the air)
 double_support_damping: false # CoP damping in double support too
 z_c: null                     # m, LIPM height; null: the plan's CoM height over the support sole
-swing_height_gain: 4.0        # K_h: the swing sole raised by K_h times its estimated height below the
+swing_height_gain: 3.0        # K_h: the swing sole raised by K_h times its estimated height below the
                               # plan's (the body tilting towards it; wpg_core.stabilizer step 7).
                               # Forward walk, closed loop, measured ZMP rms (mm): 0: 21.4, 1: 13.7,
-                              # 2: 10.2, 3: 9.6, 4: 9.3 (1 and more also halve the double-support part)
+                              # 2: 10.2, 3: 9.6, 4: 9.3 (1 and more also halve the double-support
+                              # part); with 30 ms latency 4 ends 3.9 deg off the goal, 3 1.4 deg
 swing_height_filter: 0.02     # s, tau_h: its low-pass time constant, and its decay once landed
 max_swing_raise: 0.01         # m, h_max
 swing_height_gate: 0.02       # m, |xi - xi_ref| above which the swing foot is let down (pushed
