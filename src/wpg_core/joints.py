@@ -1,4 +1,5 @@
-"""NAO's 22 joints in the interface's order (docs/interfaces.md): the one list of names."""
+"""NAO's 22 joints in the interface's order (docs/interfaces.md), and its 8 foot force sensors:
+the one list of each."""
 
 #: bodies 2...23 of Appendix E, with NAO's names
 JOINT_NAMES: tuple[str, ...] = (
@@ -25,3 +26,7 @@ JOINT_NAMES: tuple[str, ...] = (
     "LElbowYaw",
     "LElbowRoll",
 )
+
+#: NAO's 8 FSRs in LoLA's order: left foot front-left, front-right, rear-left, rear-right, then
+#: the right foot
+FSR_NAMES: tuple[str, ...] = tuple(f"{f}Fsr{k}" for f in "LR" for k in ("FL", "FR", "RL", "RR"))

@@ -40,8 +40,6 @@ FSR_LABELS = ("FL", "FR", "RL", "RR")
 SIDE_PREFIX = {"left": "L", "right": "R"}
 SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
 SOLE_GEOM = {"right": "r_sole_box", "left": "l_sole_box"}
-#: LoLA's order of the 8 FSRs: left foot FL FR RL RR, then the right foot.
-FSR_NAMES = tuple(f"{SIDE_PREFIX[s]}Fsr{k}" for s in ("left", "right") for k in FSR_LABELS)
 
 # Picture-only link radii (m), by body name suffix; NAO's links are ~4-6 cm thick.
 _RADIUS = {"Thigh": 0.028, "Tibia": 0.025, "Bicep": 0.022, "ForeArm": 0.018}

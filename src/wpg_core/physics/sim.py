@@ -31,13 +31,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from wpg_core.joints import FSR_NAMES
 from wpg_core.model import JOINT_NAMES, NaoModel
 from wpg_core.zmp_estimation import zmp_from_fsr
 from wpg_core.zmp_reference import convex_hull, signed_distance_to_polygon
 
 from .config import PhysicsParams, load_physics_params
 from .disturbance import Disturbance, DisturbanceRng, load_disturbance
-from .mjcf import FSR_NAMES, SOLE_FRAME, SOLE_GEOM, build_mjcf
+from .mjcf import SOLE_FRAME, SOLE_GEOM, build_mjcf
 
 SIDES = ("right", "left")
 #: LoLA order of the 8 FSR readings: left FL FR RL RR, right FL FR RL RR.

@@ -86,7 +86,6 @@ class KinematicBackend(HalBackend):
         return self._q.copy()
 
 
-FSR_NAMES = ("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR", "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR")
 
 
 class MujocoBackend(HalBackend):

@@ -54,6 +54,7 @@ from wpg_msgs_py.topics import (
     STAB_DCM_REFERENCE,
     STAB_ZMP_COMMAND,
     STAB_ZMP_MEASURED,
+    STABILIZER_TOPICS,
     ZMP_PREVIEW,
 )
 from wpg_ros.runtime.node_base import WpgNode
@@ -91,17 +92,7 @@ class StabilizerNode(WpgNode):
             "late_reading_ticks": 0,
         }
         self.pub_cmd = self.publisher(JOINT_COMMANDS, deep_history=True)
-        self.pubs = {
-            t.name: self.publisher(t, deep_history=True)
-            for t in (
-                STAB_ZMP_COMMAND,
-                STAB_ZMP_MEASURED,
-                STAB_DCM,
-                STAB_DCM_REFERENCE,
-                STAB_BASE_ESTIMATE,
-                STAB_ANKLE,
-            )
-        }
+        self.pubs = {t.name: self.publisher(t, deep_history=True) for t in STABILIZER_TOPICS}
         # the sensors first (CDR bytes but the IMU; each tick's readings come before its
         # feed-forward), then the plan; the per-sample streams with a deep history
         if sp.enabled:

@@ -30,21 +30,14 @@ import pinocchio as pin
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Imu, JointState
 
+from wpg_core.joints import FSR_NAMES
 from wpg_msgs_py import topics as T
 from wpg_msgs_py.convert import joint_state, point_stamped, pose_stamped_from_se3, time_from_ns
 from wpg_ros.recording.mcap_io import McapRosWriter
 from wpg_ros.recording.visual import VisualRecording
 
 ANKLE_NAMES = ("RAnklePitch", "RAnkleRoll", "LAnklePitch", "LAnkleRoll")
-FSR_NAMES = ("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR", "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR")
-STABILIZER_TOPICS = (
-    "/wpg/stabilizer/zmp_command",
-    "/wpg/stabilizer/zmp_measured",
-    "/wpg/stabilizer/dcm",
-    "/wpg/stabilizer/dcm_reference",
-    "/wpg/stabilizer/base_estimate",
-    "/wpg/stabilizer/ankle",
-)
+STABILIZER_TOPICS = tuple(t.name for t in T.STABILIZER_TOPICS)
 
 
 def _finite(p) -> bool:

@@ -56,18 +56,14 @@ SETTLE_SAMPLES = 30  # after the plan's end: the CoM must be still for this many
 RECORDER_CATCH_UP = 3.0
 STILL_SPEED = 1e-4  # m/s
 RECORD_EXTRA = ("/wpg/zmp/real_stage1", "/wpg/zmp/measured", "/wpg/obstacles")
-#: what a closed-loop run also records (the feed-forward, the stabilizer's topics, the sensors)
-RECORD_CLOSED_LOOP = (
-    "/wpg/joint_commands/feedforward",
-    "/wpg/stabilizer/zmp_command",
-    "/wpg/stabilizer/zmp_measured",
-    "/wpg/stabilizer/dcm",
-    "/wpg/stabilizer/dcm_reference",
-    "/wpg/stabilizer/base_estimate",
-    "/wpg/stabilizer/ankle",
-    "/wpg/fsr",
-    "/imu",
-)
+
+
+def closed_loop_topics() -> list[str]:
+    """What a closed-loop run also records: the feed-forward, the stabilizer's topics, the
+    sensors (imported here: the launcher starts before any message module is loaded)."""
+    from wpg_msgs_py.topics import FSR, IMU, JOINT_COMMANDS_FEEDFORWARD, STABILIZER_TOPICS
+
+    return [t.name for t in (JOINT_COMMANDS_FEEDFORWARD, *STABILIZER_TOPICS, FSR, IMU)]
 
 
 def closed_loop_params(stabilizer_params=None) -> dict[str, dict]:
@@ -459,7 +455,7 @@ def run_suite(
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     topics = [t.name for t in TOPICS if t is not CLOCK_TOPIC] + list(RECORD_EXTRA)
     if closed_loop:
-        topics += list(RECORD_CLOSED_LOOP)
+        topics += closed_loop_topics()
         loop = closed_loop_params(stabilizer_params)
         node_params = {n: {**loop.get(n, {}), **(node_params or {}).get(n, {})} for n in NODES}
     hal = {
