@@ -13,6 +13,10 @@
    sample (the nodes' own TickTimer, from /diagnostics), CPU per tick, and the CPU time the
    hypervisor took from this VM (steal) meanwhile.
 
+``--modes processes foxglove``: also with ``foxglove_bridge`` (``wpg demo --foxglove``) and a
+WebSocket client subscribed to every channel it advertises (wpg_testing.foxglove), the rate the
+client gets per channel (target: >= 30 Hz without slowing the 100 Hz chain).
+
 ``--single-process`` (= ``--modes processes bus dds``): the same runs with every node in one
 process too (wpg_ros.runtime.container, with its in-process bus and with DDS between its
 nodes), all in one run, and a table of the modes side by side with each single-process mode's
@@ -84,6 +88,7 @@ def run(
     normal_scheduler: bool = False,
     single_process: bool = False,
     bus: bool = True,
+    foxglove: bool = False,
 ) -> dict:
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.pipeline import sample_index
@@ -121,6 +126,25 @@ def run(
             single_process=single_process,
             bus=bus,
         )
+        viewer = None
+        if foxglove:  # the live view and a client on every channel (wpg demo --foxglove)
+            import asyncio
+            import threading
+
+            from wpg_testing.foxglove import foxglove_client, free_port
+
+            port = free_port()
+            procs.start_node(
+                "wpg_ros.nodes.foxglove_bridge", name="foxglove_bridge", params={"port": port}
+            )
+            stop, seen = threading.Event(), {}
+            viewer = threading.Thread(
+                target=lambda: seen.update(
+                    got=asyncio.run(foxglove_client(port, None, 1e9, stop))[2]
+                ),
+                daemon=True,
+            )
+            viewer.start()
         lead = (
             int(realtime_overrides().get("preview_controller", {}).get("command_lead", 0))
             if realtime
@@ -199,7 +223,15 @@ def run(
                 lambda: max(cmd_t) - k0 >= samples, timeout=600, what=f"{samples} samples"
             )
         wall = time.monotonic() - w0
+        w1 = time.monotonic()
         hal1 = dict(hal)  # the HAL's counters at the end of the window
+        if viewer is not None:
+            stop.set()
+            viewer.join(timeout=10)
+            out["foxglove_hz"] = {
+                t: sum(1 for m in ms if w0 <= m[0] <= w1) / wall
+                for t, ms in seen.get("got", {}).items()
+            }
         out["steal_ms_per_s"] = 1e3 * (_steal_s() - steal0) / wall
         ticks = max(cmd_t) - k0
         out["ticks"] = ticks
@@ -253,6 +285,16 @@ def report(label: str, r: dict) -> None:
         f"{r['missed_deadlines']}; latency state k -> command k + {r['command_lead']} "
         + ", ".join(f"{k} {v:.1f} ms" for k, v in r["tick_latency_ms"].items())
     )
+    if "foxglove_hz" in r:
+        rates = r["foxglove_hz"]
+        print(
+            f"  Foxglove client on {len(rates)} channels: "
+            + ", ".join(
+                f"{t} {rates[t]:.0f} Hz"
+                for t in ("/tf", "/wpg/markers", "/joint_commands")
+                if t in rates
+            )
+        )
     if "hal_missed_deadlines" in r:
         print(
             f"  nao_hal: {r['hal_missed_deadlines']} of {r['hal_ticks']} ticks without the "
@@ -328,6 +370,7 @@ MODES = {
     "processes": ("separate processes", {}),
     "bus": ("single process, in-process bus", {"single_process": True}),
     "dds": ("single process, DDS hand-off", {"single_process": True, "bus": False}),
+    "foxglove": ("separate processes + Foxglove bridge", {"foxglove": True}),
 }
 
 

@@ -8,9 +8,6 @@ decodes the binary message frames (opcode 1, subscription id u32 LE, log time u6
 from __future__ import annotations
 
 import asyncio
-import json
-import socket
-import struct
 import threading
 import time
 
@@ -18,63 +15,10 @@ import numpy as np
 import pinocchio as pin
 
 from wpg_core.model import nao_model
+from wpg_testing.foxglove import foxglove_client, free_port
 
 RATE_HZ = 40.0
-#: what the Foxglove app offers; foxglove-sdk 0.30 answers HTTP 400 to foxglove.websocket.v1 alone
-SUBPROTOCOLS = ("foxglove.websocket.v1", "foxglove.sdk.v1")
 FEED_S = 3.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-async def _client(port: int, topics, seconds: float):
-    import websockets
-
-    uri = f"ws://127.0.0.1:{port}"
-    for _ in range(100):  # the server starts with the node
-        try:
-            ws = await websockets.connect(uri, subprotocols=list(SUBPROTOCOLS))
-            break
-        except OSError:
-            await asyncio.sleep(0.1)
-    else:
-        raise AssertionError(f"no server on {uri}")
-    async with ws:
-        assert ws.subprotocol in SUBPROTOCOLS
-        info = json.loads(await ws.recv())
-        assert info["op"] == "serverInfo"
-        channels: dict[str, dict] = {}
-        deadline = time.monotonic() + 10
-        while not set(topics) <= set(channels) and time.monotonic() < deadline:
-            msg = await asyncio.wait_for(ws.recv(), 10)
-            if isinstance(msg, str) and json.loads(msg)["op"] == "advertise":
-                channels.update({c["topic"]: c for c in json.loads(msg)["channels"]})
-        subs = {i: topics[i] for i in range(len(topics))}
-        await ws.send(
-            json.dumps(
-                {
-                    "op": "subscribe",
-                    "subscriptions": [
-                        {"id": i, "channelId": channels[t]["id"]} for i, t in subs.items()
-                    ],
-                }
-            )
-        )
-        got: dict[str, list] = {t: [] for t in topics}
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            try:
-                msg = await asyncio.wait_for(ws.recv(), max(end - time.monotonic(), 0.01))
-            except TimeoutError:
-                break
-            if isinstance(msg, bytes) and msg[0] == 1:
-                sub, log_ns = struct.unpack_from("<IQ", msg, 1)
-                got[subs[sub]].append((time.monotonic(), log_ns, bytes(msg[13:])))
-        return info, channels, got
 
 
 def test_the_bridge_serves_tf_and_joint_commands_to_a_websocket_client(nao):
@@ -87,7 +31,7 @@ def test_the_bridge_serves_tf_and_joint_commands_to_a_websocket_client(nao):
     from wpg_msgs_py.topics import BASE_POSE, JOINT_COMMANDS
     from wpg_testing.ros import ros_graph
 
-    port = _free_port()
+    port = free_port()
     q = pin.neutral(nao.model)
     q[7 + 3], q[7 + 9] = 0.4, 0.3  # knees bent
     with ros_graph() as (_env, procs, probe):
@@ -102,7 +46,7 @@ def test_the_bridge_serves_tf_and_joint_commands_to_a_websocket_client(nao):
         topics = ["/tf", "/joint_commands", "/robot_description"]
         client = threading.Thread(
             target=lambda: result.update(
-                zip(("info", "channels", "got"), asyncio.run(_client(port, topics, FEED_S)))
+                zip(("info", "channels", "got"), asyncio.run(foxglove_client(port, topics, FEED_S)))
             )
         )
         client.start()
