@@ -86,8 +86,6 @@ class KinematicBackend(HalBackend):
         return self._q.copy()
 
 
-
-
 class MujocoBackend(HalBackend):
     """The seed's NAO in MuJoCo (:class:`wpg_core.physics.sim.NaoSim`).
 
