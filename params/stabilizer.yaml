@@ -14,7 +14,9 @@ gyro_gain: [0.01, 0.01]       # rad per rad/s: ankle pitch from the pitch rate, 
                               # (of the gyro against the plan's own base rate)
 gyro_filter: 0.02             # s, gyro low-pass time constant
 max_dcm_error: 0.05           # m, |xi - xi_ref| clamp
-max_zmp_offset: 0.04          # m, |p_cmd - p_ref| clamp
+max_zmp_offset: [0.02, 0.04]  # m, p_cmd - p_ref clamped along / across the support sole: 0.04
+                              # along let the ankle offsets pile up uphill (+5 deg ended 3.8 cm
+                              # off the goal; 0.02: 0.7 cm, pushes and ZMP figures unchanged)
 max_ankle_offset: [0.15, 0.10] # rad, each foot's total (pitch, roll) correction clamp
 min_load: 5.0                 # N, total FSR load below which the FSR ZMP is not used
 contact_load: 3.0             # N, a foot with less FSR load is not damped (in the air)

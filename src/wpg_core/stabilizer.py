@@ -24,7 +24,7 @@ and the feed-forward joint targets q_ff of the next tick.
 
    clamped to |Δξ| ≤ Δξ_max.
 4. **ZMP command**: p_cmd = p_ref + k_dcm Δξ (k_dcm > 1; see :mod:`wpg_core.dcm` for why), with
-   |p_cmd − p_ref| ≤ Δp_max.
+   p_cmd − p_ref clamped along and across the support sole to Δp_max = (Δp_x, Δp_y).
 5. **Ankle CoP damping** (admittance with a leak) on the support foot in single support
    (planned in contact and loaded > ``contact_load``; both feet in double support only with
    ``double_support_damping``: there the ZMP moves by the weight transfer, which the ankles
@@ -103,7 +103,7 @@ class StabilizerParams:
     gyro_gain: tuple[float, float] = (0.05, 0.05)
     gyro_filter: float = 0.02
     max_dcm_error: float = 0.05
-    max_zmp_offset: float = 0.04
+    max_zmp_offset: tuple[float, float] = (0.04, 0.04)
     max_ankle_offset: tuple[float, float] = (0.15, 0.10)
     min_load: float = 5.0
     contact_load: float = 3.0
@@ -121,11 +121,13 @@ def check_stabilizer_params(p: StabilizerParams, where: str) -> StabilizerParams
     for key in ("velocity_filter", "leak", "swing_leak", "gyro_filter", "swing_height_filter"):
         if not getattr(p, key) > 0.0:
             raise StabilizerParamsError(f"{where}: {key} must be > 0 s, got {getattr(p, key)}")
-    for key in ("max_dcm_error", "max_zmp_offset", "max_swing_raise", "swing_height_gate"):
+    for key in ("max_dcm_error", "max_swing_raise", "swing_height_gate"):
         if not getattr(p, key) >= 0.0:
             raise StabilizerParamsError(f"{where}: {key} must be >= 0 m, got {getattr(p, key)}")
     if not p.swing_height_gain >= 0.0:
         raise StabilizerParamsError(f"{where}: swing_height_gain must be >= 0")
+    if min(p.max_zmp_offset) < 0.0:
+        raise StabilizerParamsError(f"{where}: max_zmp_offset must be >= 0 m")
     if min(p.max_ankle_offset) < 0.0 or min(p.cop_admittance) < 0.0:
         raise StabilizerParamsError(f"{where}: max_ankle_offset and cop_admittance must be >= 0")
     if p.z_c is not None and not p.z_c > 0.0:
@@ -326,9 +328,8 @@ class Stabilizer:
         # 4. the ZMP command
         p_ref = np.asarray(reference.zmp, dtype=float)
         dp = dcm.zmp_command(np.zeros(2), dxi, np.zeros(2), p.dcm_gain)
-        n = float(np.linalg.norm(dp))
-        if n > p.max_zmp_offset:
-            dp *= p.max_zmp_offset / n
+        R_s = _rz(_yaw(s_ref.rotation))[:2, :2]  # clamped along and across the support sole
+        dp = R_s @ np.clip(R_s.T @ dp, -np.asarray(p.max_zmp_offset), np.asarray(p.max_zmp_offset))
         p_cmd = p_ref + dp
         # 5-6. ankle CoP damping and gyro damping
         a_g = T / (p.gyro_filter + T)

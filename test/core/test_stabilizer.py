@@ -246,3 +246,33 @@ def test_a_large_dcm_error_lets_the_swing_foot_down(nao, walking_q):
     assert drop > 1e-4
     out = Stabilizer(params, nao).step(meas, ref)
     np.testing.assert_array_equal(out.command, ref.command)
+
+
+@pytest.mark.parametrize("yaw", [0.0, np.pi / 2])
+def test_the_zmp_offset_is_clamped_along_and_across_the_support_sole(nao, walking_q, yaw):
+    """Step 4: the IMU pitched 0.15 rad forward and rolled 0.25 rad to the left in the support
+    sole's frame puts the estimated CoM ~(4, 6) cm ahead and to the left of the plan's (the
+    estimate pivots on the planned support sole). On the first tick the CoM rate is 0, so
+    Δξ = Δc, clamped by norm to 5 cm; k_dcm Δξ (10 cm, at ~56° from the sole's x axis) exceeds
+    both axis limits, so p_cmd − p_ref is exactly (2, 4) cm in the sole frame: the same offset
+    rotated by the sole's yaw in the world."""
+    import pinocchio as pin
+
+    params = stabilizer_params_from_dict(
+        {"max_zmp_offset": [0.02, 0.04], "max_dcm_error": 0.05, "dcm_gain": 2.0}
+    )
+    turn = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.zeros(3))
+    q = walking_q.copy()
+    q[:7] = pin.SE3ToXYZQUAT(turn * pin.XYZQUATToSE3(walking_q[:7]))
+    meas, ref = _tick(nao, q)
+    ref.phase, ref.support = "single", "right"
+    Rz = turn.rotation
+    R_base = pin.XYZQUATToSE3(q[:7]).rotation
+    tilt = Rz @ pin.rpy.rpyToMatrix(-0.25, 0.15, 0.0) @ Rz.T
+    meas.imu_orientation = pin.Quaternion(tilt @ R_base).coeffs().copy()
+    out = Stabilizer(params, nao).step(meas, ref)
+    d_local = Rz[:2, :2].T @ (out.dcm - out.dcm_reference)
+    assert d_local[0] > 0.02 and d_local[1] > 0.03  # ahead and to the left, as set up
+    np.testing.assert_allclose(
+        out.zmp_command - ref.zmp, Rz[:2, :2] @ np.array([0.02, 0.04]), atol=1e-12
+    )
