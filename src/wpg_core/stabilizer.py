@@ -378,8 +378,18 @@ class Stabilizer:
         self._raised = swing if swing is not None else self._raised
         if self._raise > 0.0:
             up = R_B.T @ np.array([0.0, 0.0, self._raise])
-            cmd += self._legs.offsets(q_ff, {self._raised: up})
+            try:
+                cmd += self._legs.offsets(q_ff, {self._raised: up})
+            except np.linalg.LinAlgError:  # a straight, singular leg: no raise this tick
+                self._raise = 0.0
         # 8. limits
+        if not np.all(np.isfinite(cmd)):  # never a non-finite command: the feed-forward instead
+            self.reset_corrections()
+            cmd, clamped = self._limit(q_ff)
+            self.last_command = cmd
+            return StabilizerOutput(
+                command=cmd, status="fallback", message="non-finite correction", clamped=clamped
+            )
         cmd, clamped = self._limit(cmd)
         self.last_command = cmd
         return StabilizerOutput(

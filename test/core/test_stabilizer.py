@@ -276,3 +276,27 @@ def test_the_zmp_offset_is_clamped_along_and_across_the_support_sole(nao, walkin
     np.testing.assert_allclose(
         out.zmp_command - ref.zmp, Rz[:2, :2] @ np.array([0.02, 0.04]), atol=1e-12
     )
+
+
+def test_a_non_finite_or_singular_leg_solve_never_leaves_the_stabilizer(nao, walking_q):
+    """The swing-height term's leg solve failing (a singular, straight leg) skips the raise; a
+    non-finite correction from anywhere gives the feed-forward (a flagged fallback), finite and
+    within the limits."""
+    params = stabilizer_params_from_dict(
+        {"swing_height_gain": 2.0, "swing_height_filter": 1e-12, "swing_height_gate": 1.0}
+    )
+    meas, ref, drop, _ = _rolled(nao, walking_q, -0.005)
+    assert drop > 1e-5
+
+    def singular(joints, displacement):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    stab = Stabilizer(params, nao)
+    stab._legs.offsets = singular
+    out = stab.step(meas, ref)
+    assert out.status == "ok" and np.all(np.isfinite(out.command))
+    stab = Stabilizer(params, nao)
+    stab._legs.offsets = lambda joints, displacement: np.full(nao.n_joints, np.nan)
+    out = stab.step(meas, ref)
+    assert out.status == "fallback" and "non-finite" in out.message
+    np.testing.assert_array_equal(out.command, np.clip(ref.command, nao.lower, nao.upper))
