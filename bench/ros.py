@@ -17,6 +17,9 @@
 WebSocket client subscribed to every channel it advertises (wpg_testing.foxglove), the rate the
 client gets per channel (target: >= 30 Hz without slowing the 100 Hz chain).
 
+``--modes processes closed``: also the closed loop (``wpg demo --backend mujoco --closed-loop``:
+the stabilizer node between pik_stage2 and nao_hal; nao_hal's CPU then includes MuJoCo's).
+
 ``--single-process`` (= ``--modes processes bus dds``): the same runs with every node in one
 process too (wpg_ros.runtime.container, with its in-process bus and with DDS between its
 nodes), all in one run, and a table of the modes side by side with each single-process mode's
@@ -89,6 +92,7 @@ def run(
     single_process: bool = False,
     bus: bool = True,
     foxglove: bool = False,
+    closed_loop: bool = False,
 ) -> dict:
     from wpg_msgs_py.convert import point_stamped, pose_stamped_from_xytheta
     from wpg_msgs_py.pipeline import sample_index
@@ -114,17 +118,28 @@ def run(
         probe.executor.add_node(probe.node)
         # real time: the overrides of params/nodes.yaml wpg_demo.realtime, as wpg demo gives them
         # (--normal-scheduler: without their SCHED_FIFO priorities)
-        plain = {n: {"sched_priority": 0} for n in SUITE} if normal_scheduler else None
+        plain = {n: {"sched_priority": 0} for n in SUITE} if normal_scheduler else {}
+        hal_params = {
+            "mode": "realtime" if realtime else "lockstep",
+            "watchdog_periods": 3 if realtime else 100,
+        }
+        if closed_loop:  # the stabilizer between pik_stage2 and nao_hal, on MuJoCo's sensors
+            from wpg_ros.cli.demo import start_posture
+            from wpg_ros.runtime.launch import closed_loop_params
+
+            extra = closed_loop_params()
+            plain = {n: {**plain.get(n, {}), **extra.get(n, {})} for n in {*plain, *extra}}
+            hal_params.update(
+                backend="mujoco", commander="stabilizer", initial_posture=start_posture()
+            )
         start_suite(
             procs,
-            hal_params={
-                "mode": "realtime" if realtime else "lockstep",
-                "watchdog_periods": 3 if realtime else 100,
-            },
+            hal_params=hal_params,
             realtime=realtime,
-            node_params=plain,
+            node_params=plain or None,
             single_process=single_process,
             bus=bus,
+            closed_loop=closed_loop,
         )
         viewer = None
         if foxglove:  # the live view and a client on every channel (wpg demo --foxglove)
@@ -371,6 +386,7 @@ MODES = {
     "bus": ("single process, in-process bus", {"single_process": True}),
     "dds": ("single process, DDS hand-off", {"single_process": True, "bus": False}),
     "foxglove": ("separate processes + Foxglove bridge", {"foxglove": True}),
+    "closed": ("separate processes, closed loop (MuJoCo)", {"closed_loop": True}),
 }
 
 
