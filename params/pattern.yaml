@@ -42,8 +42,14 @@ timing:
                            # the preview sees the weight shift coming (0.1 s gave an 11 cm
                            # ZMP_pc jump), and an online walk equals the offline one (online.py)
   start_shift: 0.3         # ZMP moves from midway onto the first support foot (s)
-  end_shift: 0.3           # ZMP moves from the last support foot to midway between the feet (s)
-  end_hold: 0.6            # still in double support while the CoM settles (s)
+  end_shift: 0.1           # ZMP moves from the last support foot to midway between the feet (s),
+                           # as fast as a step's double support moves it (t_ds). With the torso
+                           # upright, 0.3 let the CoM stay over the support foot as the last
+                           # swing landed: the swing knee nearly straightened (0.08 rad), hit its
+                           # velocity bound, and stage 2's max cut fell to 2.9x on forward and
+                           # curve (0.1: 7.6x and 8.5x)
+  end_hold: 0.8            # still in double support while the CoM settles (s; 0.8 with the
+                           # 0.1 s end shift: the walk ends when it did with 0.3 + 0.6)
 
 swing:
   profile: cubic           # cubic (eqs. 3.17-3.18) or linear (eqs. 3.15-3.16)

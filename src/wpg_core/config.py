@@ -111,8 +111,8 @@ class TimingParams:
     t_ds: float = 0.1
     start_hold: float = 1.6
     start_shift: float = 0.3
-    end_shift: float = 0.3
-    end_hold: float = 0.6
+    end_shift: float = 0.1
+    end_hold: float = 0.8
 
 
 @dataclass(frozen=True)

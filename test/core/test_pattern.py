@@ -42,28 +42,17 @@ def _rnea_zmp(model, data, q, v, a):
     return np.array([-n_origin[1] / f[2], n_origin[0] / f[2]])
 
 
-def test_stage2_cuts_the_multibody_zmp_error(nao, walk):
-    """Stage 2 cuts the multibody-ZMP error against ZMP_pc: rms >= 8x, max >= 5x away from the
-    samples where a joint velocity bound binds, and >= 2.5x everywhere, up to the last sample
-    (stage 2 runs one sample past the end, so the central difference there sees the standing
-    robot, not a padded copy).
-
-    With the torso upright (ik.torso_*), the last touchdown nearly straightens the swing knee
-    (the CoM stays over the support foot as the walk ends) and its velocity bound binds for
-    ~10 samples; both stages peak there (forward walk: 22.2 vs 7.7 mm). The bound's samples are
-    found here from the joint motion itself (|dq/T| >= 0.99 v_max)."""
+def test_stage2_cuts_the_multibody_zmp_error(walk):
+    """The issue's target: stage 2 cuts the max multibody-ZMP error against ZMP_pc >= 5x (the
+    rms ~10x), up to the last sample (stage 2 runs one sample past the end, so the central
+    difference there sees the standing robot, not a padded copy). With the torso upright this
+    needs the walk's end shift as fast as a double support (``timing.end_shift`` 0.1 s): at
+    0.3 s the CoM stayed over the support foot as the last swing landed, the swing knee nearly
+    straightened against its velocity bound, and the cut fell to 2.9x."""
     e1 = np.linalg.norm(walk.stages[0].zmp_real - walk.zmp_pc, axis=1)
     e2 = np.linalg.norm(walk.stages[1].zmp_real - walk.zmp_pc, axis=1)
     assert np.sqrt(np.mean(e2**2)) * 8.0 <= np.sqrt(np.mean(e1**2)), (e1, e2)
-    assert e2.max() * 2.5 <= e1.max(), (e1.max(), e2.max())
-    T = walk.timeline.sample_time
-    rate = np.abs(np.diff(walk.stages[0].q[:, 7:], axis=0)) / T
-    binding = np.flatnonzero((rate >= 0.99 * nao.velocity_limit).any(axis=1))
-    assert binding.size <= 15  # one event: the last touchdown
-    away = np.ones(len(e1), dtype=bool)
-    for k in binding:
-        away[max(0, k - 5) : k + 7] = False
-    assert e2[away].max() * 5.0 <= e1[away].max(), (e1[away].max(), e2[away].max())
+    assert e2.max() * 5.0 <= e1.max(), (e1.max(), e2.max())
     assert e2[-20:].max() < 1e-3
 
 
