@@ -16,6 +16,22 @@ def nao() -> NaoModel:
     return NaoModel()
 
 
+@pytest.fixture(scope="session")
+def params():
+    """params/pattern.yaml (a frozen dataclass: shared)."""
+    from wpg_core.config import load_pattern_params
+
+    return load_pattern_params(None)
+
+
+@pytest.fixture(scope="session")
+def cfg():
+    """params/planner.yaml (a frozen dataclass: shared)."""
+    from wpg_core.planner.config import load_planner_config
+
+    return load_planner_config()
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20111)

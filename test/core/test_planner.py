@@ -8,7 +8,6 @@ import yaml
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from wpg_core.config import load_pattern_params
 from wpg_core.footsteps import initial_stance, load_footstep_table, plan_from_table, validate_plan
 from wpg_core.planner import (
     PlannerError,
@@ -18,17 +17,6 @@ from wpg_core.planner import (
     plan_to_goal,
     polygon,
 )
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_pattern_params(None)
-
-
-@pytest.fixture(scope="module")
-def cfg():
-    return load_planner_config()
-
 
 # -- independent geometry (no code shared with the planner) ------------------------------------
 
@@ -521,6 +509,6 @@ def test_polygon_clearance_test_agrees_with_exact_distance():
 
 
 def test_planner_config_defaults_are_the_parameter_file():
-    from wpg_core.planner import PlannerConfig, load_planner_config
+    from wpg_core.planner import PlannerConfig
 
     assert PlannerConfig() == load_planner_config()

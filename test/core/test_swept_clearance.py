@@ -18,21 +18,10 @@ import math
 import numpy as np
 import pytest
 
-from wpg_core.config import load_pattern_params
 from wpg_core.footsteps import initial_stance, other
-from wpg_core.planner import circle, load_planner_config, plan_to_goal, polygon
+from wpg_core.planner import circle, plan_to_goal, polygon
 
 N_SAMPLES = 200
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_pattern_params(None)
-
-
-@pytest.fixture(scope="module")
-def cfg():
-    return load_planner_config()
 
 
 # -- independent geometry --------------------------------------------------------------------

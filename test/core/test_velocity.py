@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wpg_core.config import load_pattern_params
 from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, initial_stance, validate_plan
 from wpg_core.model import NaoModel
 from wpg_core.planner import PlannerLimits
@@ -25,11 +24,6 @@ T_STEP = 0.7
 @pytest.fixture(scope="module")
 def nao():
     return NaoModel()
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_pattern_params(None)
 
 
 def _mid(a: Footstep, b: Footstep):
