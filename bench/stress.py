@@ -33,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))  # wpg_testing (as bench/ros.py)
 
-from wpg_testing.procs import alive, descendants  # noqa: E402
+from wpg_testing.procs import alive, descendants, recording, start_recorders  # noqa: E402
 
 WPG = str(ROOT / ".venv/bin/wpg")
 FLOOD_SCRIPT = ROOT / "test/suite/test_recording_integrity.py"  # its ``flood`` mode
@@ -215,17 +215,11 @@ def run_floods(n: int, rng: random.Random, tmp: Path, counts: dict, parallel: in
             time.sleep(0.05)
         done = 0
         while done < n:
-            batch = []
-            for i in range(min(parallel, n - done)):
-                out = tmp / f"flood_{done + i}.mcap"
-                p = procs.start_node(
-                    "wpg_ros.nodes.recorder",
-                    name=f"wpg_recorder_{done + i}",
-                    args=["--out", str(out), "--topics", *FLOOD_TOPICS],
-                )
-                batch.append((p, out))
+            ids = range(done, done + min(parallel, n - done))
+            outs = {f"wpg_recorder_{i}": tmp / f"flood_{i}.mcap" for i in ids}
+            batch = start_recorders(procs, outs, FLOOD_TOPICS)
             deadline = time.monotonic() + 30
-            while not all("recording" in p.output_tail() for p, _ in batch):
+            while not recording(batch):
                 if time.monotonic() > deadline or not all(p.alive() for p, _ in batch):
                     break
                 time.sleep(0.01)

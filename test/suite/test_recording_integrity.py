@@ -157,6 +157,7 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
     import json
 
     from wpg_ros.recording.mcap_io import check_file
+    from wpg_testing.procs import recording, start_recorders  # (this file also runs as a script)
 
     env, procs = flood_graph
     rng = random.Random(20111)
@@ -183,17 +184,13 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
     #    times as ProcessGroup does (SIGINT to the group, SIGTERM after 5 s, SIGKILL)
     n_proc = 0
     for b in range(PROCESS_BATCHES):
-        batch = []
-        for i in range(PROCESSES_PER_BATCH):
-            out = tmp_path / f"proc_{b}_{i}.mcap"
-            p = procs.start_node(
-                "wpg_ros.nodes.recorder",
-                name=f"wpg_recorder_{b}_{i}",
-                args=["--out", str(out), "--topics", *FLOOD_TOPICS],
-            )
-            batch.append((p, out))
+        outs = {
+            f"wpg_recorder_{b}_{i}": tmp_path / f"proc_{b}_{i}.mcap"
+            for i in range(PROCESSES_PER_BATCH)
+        }
+        batch = start_recorders(procs, outs, FLOOD_TOPICS)
         deadline = time.monotonic() + 30
-        while not all("recording" in p.output_tail() for p, _ in batch):
+        while not recording(batch):
             for p, _ in batch:
                 assert p.alive(), p.describe_exit()
             assert time.monotonic() < deadline, "a recorder did not start"

@@ -32,3 +32,22 @@ def alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+def start_recorders(procs, outs: dict[str, Path], topics) -> list[tuple]:
+    """Start a recorder node per ``name -> output path`` in ``procs`` (a ProcessGroup), each
+    recording ``topics``: [(process, path)]."""
+    return [
+        (
+            procs.start_node(
+                "wpg_ros.nodes.recorder", name=name, args=["--out", str(out), "--topics", *topics]
+            ),
+            out,
+        )
+        for name, out in outs.items()
+    ]
+
+
+def recording(batch) -> bool:
+    """Every recorder of ``batch`` ([(process, path)]) has said it is recording."""
+    return all("recording" in p.output_tail() for p, _ in batch)
