@@ -30,3 +30,6 @@ JOINT_NAMES: tuple[str, ...] = (
 #: NAO's 8 FSRs in LoLA's order: left foot front-left, front-right, rear-left, rear-right, then
 #: the right foot
 FSR_NAMES: tuple[str, ...] = tuple(f"{f}Fsr{k}" for f in "LR" for k in ("FL", "FR", "RL", "RR"))
+
+#: the sole frames of the model (contract: the end points of bodies 7 and 13), by side
+SOLE_FRAME: dict[str, str] = {"right": "r_sole", "left": "l_sole"}

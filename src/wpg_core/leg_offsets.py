@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from wpg_core.joints import SOLE_FRAME
 from wpg_core.model import NaoModel
 
 SIDES = ("right", "left")
-SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
 LEG_JOINTS = ("HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
 
 
@@ -30,7 +30,7 @@ class LegOffsets:
     def __init__(self, nao: NaoModel):
         self.nao = nao
         self._data = nao.model.createData()
-        self._fid = {s: nao.frame_id[f] for s, f in SOLE_FRAMES.items()}
+        self._fid = {s: nao.frame_id[f] for s, f in SOLE_FRAME.items()}
         model = nao.model
         self._cols = {
             s: [model.joints[model.getJointId(f"{s[0].upper()}{j}")].idx_v for j in LEG_JOINTS]

@@ -73,7 +73,8 @@ import pinocchio as pin
 
 from wpg_core import dcm
 from wpg_core.config import ParamsError, from_dict, read_yaml
-from wpg_core.joints import JOINT_NAMES
+from wpg_core.footsteps import other
+from wpg_core.joints import JOINT_NAMES, SOLE_FRAME
 from wpg_core.leg_offsets import LegOffsets
 from wpg_core.model import NaoModel
 from wpg_core.paths import PARAMS_DIR
@@ -81,7 +82,6 @@ from wpg_core.zmp_estimation import zmp_from_fsr
 
 DEFAULT_STABILIZER_PARAMS = PARAMS_DIR / "stabilizer.yaml"
 SIDES = ("right", "left")
-SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
 #: LoLA order of the 8 FSRs: left FL FR RL RR, right FL FR RL RR
 FSR_SIDES = ("left", "right")
 
@@ -185,10 +185,6 @@ class StabilizerOutput:
     ankle: np.ndarray = field(default_factory=lambda: np.zeros(4))  # R pitch, R roll, L p, L r
 
 
-def _other(side: str) -> str:
-    return "left" if side == "right" else "right"
-
-
 def _yaw(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
@@ -235,7 +231,7 @@ class Stabilizer:
         model, data = self.nao.model, self._data
         c = pin.centerOfMass(model, data, q)
         pin.updateFramePlacements(model, data)
-        soles = {s: data.oMf[self.nao.frame_id[f]].copy() for s, f in SOLE_FRAMES.items()}
+        soles = {s: data.oMf[self.nao.frame_id[f]].copy() for s, f in SOLE_FRAME.items()}
         return np.array(c), soles
 
     @staticmethod
@@ -366,7 +362,7 @@ class Stabilizer:
             cmd[ir] += total[1]
             ankle[2 * i : 2 * i + 2] = total
         # 7. the swing foot's height against the body's tilt
-        swing = _other(support) if reference.phase == "single" else None
+        swing = other(support) if reference.phase == "single" else None
         drop = (
             0.0 if swing is None else soles_ref[swing].translation[2] - soles[swing].translation[2]
         )

@@ -23,7 +23,7 @@ from geometry_msgs.msg import Pose, PoseArray, PoseStamped, Quaternion, Transfor
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from wpg_core.footsteps import Footstep, FootstepError, FootstepPlan, other
-from wpg_core.joints import JOINT_NAMES
+from wpg_core.joints import JOINT_NAMES, SOLE_FRAME
 from wpg_msgs_py import cdr
 from wpg_msgs_py.convert import (
     RAW,
@@ -36,7 +36,6 @@ from wpg_msgs_py.convert import (
 )
 from wpg_msgs_py.topics import FRAME_WORLD
 
-SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
 FRAME_SIDE = {v: k for k, v in SOLE_FRAME.items()}
 
 

@@ -37,6 +37,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from wpg_core.joints import SOLE_FRAME
+
 from ..config import IKParams
 from ..model import NaoModel
 
@@ -45,7 +47,6 @@ if TYPE_CHECKING:
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 SIDES = ("left", "right")
-SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
 
 
 def yaw_pitch(R: np.ndarray) -> tuple[float, float]:

@@ -24,9 +24,8 @@ import numpy as np
 import pinocchio as pin
 
 from wpg_core.footsteps import wrap_angle
+from wpg_core.joints import SOLE_FRAME
 from wpg_core.metrics import error_stats
-
-SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
 
 
 def _yaw(R: np.ndarray) -> float:
@@ -37,7 +36,7 @@ def mid_stance(nao, q: np.ndarray) -> np.ndarray:
     """(x, y, yaw) of the mid-stance frame of configuration q."""
     data = nao.model.createData()
     pin.framesForwardKinematics(nao.model, data, q)
-    poses = [data.oMf[nao.frame_id[f]] for f in SOLE_FRAMES.values()]
+    poses = [data.oMf[nao.frame_id[f]] for f in SOLE_FRAME.values()]
     mid = 0.5 * (poses[0].translation + poses[1].translation)
     yaw = np.arctan2(
         sum(np.sin(_yaw(p.rotation)) for p in poses), sum(np.cos(_yaw(p.rotation)) for p in poses)

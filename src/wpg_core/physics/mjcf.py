@@ -32,13 +32,13 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from wpg_core.joints import SOLE_FRAME
 from wpg_core.model import NaoParams, load_params
 
 from .config import PhysicsParams, load_physics_params
 
 FSR_LABELS = ("FL", "FR", "RL", "RR")
 SIDE_PREFIX = {"left": "L", "right": "R"}
-SOLE_FRAME = {"right": "r_sole", "left": "l_sole"}
 SOLE_GEOM = {"right": "r_sole_box", "left": "l_sole_box"}
 
 # Picture-only link radii (m), by body name suffix; NAO's links are ~4-6 cm thick.

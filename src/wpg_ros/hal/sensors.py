@@ -20,12 +20,10 @@ from __future__ import annotations
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import Imu, JointState
 
-from wpg_core.joints import FSR_NAMES
+from wpg_core.joints import FSR_NAMES, SOLE_FRAME
 from wpg_msgs_py.convert import to_time
 from wpg_msgs_py.topics import FOOT_WRENCH, FSR, IMU, Topic
 from wpg_ros.hal.backends import BackendSensors
-
-SOLE_FRAME = {"left": "l_sole", "right": "r_sole"}
 
 
 def fsr_message(fsr, stamp) -> JointState:
