@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -114,10 +113,12 @@ def test_simulate_bad_physics_file(tmp_path, files):
 )
 def test_generate_refuses_a_landmark_the_head_cannot_aim_at(tmp_path, landmark, needle):
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    run = wpg("generate", "--scenario", "forward", "--landmark", *landmark, "--out", str(out))
-    assert time.perf_counter() - t0 < 10.0
+    # refused before any sample is computed (no progress line), within the timeout: no hang
+    run = wpg(
+        "generate", "--scenario", "forward", "--landmark", *landmark, "--out", str(out), timeout=20
+    )
     assert_one_line_error(run, needle)
+    assert "stage 1:" not in run.stderr
     assert not out.exists()
 
 
@@ -136,10 +137,9 @@ def test_generate_refuses_a_walk_beyond_the_limits(tmp_path, table, needle):
     path = tmp_path / "steps.yaml"
     path.write_text(yaml.safe_dump(table), encoding="utf-8")
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    run = wpg("generate", "--footsteps", str(path), "--out", str(out))
-    assert time.perf_counter() - t0 < 10.0
+    run = wpg("generate", "--footsteps", str(path), "--out", str(out), timeout=20)
     assert_one_line_error(run, needle)
+    assert "stage 1:" not in run.stderr  # refused before any sample is computed
     assert not out.exists()
 
 
@@ -168,9 +168,7 @@ def test_generate_walks_a_landmark_behind_with_one_warning(tmp_path):
 )
 def test_demo_refuses_before_starting_anything(tmp_path, args, needle):
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    run = wpg("demo", *args, "--out", str(out))
-    assert time.perf_counter() - t0 < 20.0
+    run = wpg("demo", *args, "--out", str(out), timeout=30)
     assert_one_line_error(run, needle)
     assert "started" not in run.stderr and not out.exists()
 
