@@ -211,25 +211,31 @@ def test_an_ik_past_its_deadline_stops_at_once(nao_model):
     q = crouched_guess(nao_model)
     feet = {s: f.se3() for s, f in initial_stance().items()}
     targets = IKTargets(np.array([0.0, 0.05, 0.25]), "right", feet, (0.0, 0.0))
-    t0 = time.perf_counter()
-    with pytest.raises(IKError, match="time limit"):
+    # past its deadline before the first step: not one Newton step is taken
+    with pytest.raises(IKError, match="time limit after 0 steps"):
         ik.solve(q, targets, deadline=time.perf_counter() - 1.0)
-    assert time.perf_counter() - t0 < 0.5
 
 
-def test_start_configuration_fails_in_its_time_limit(nao_model):
+def test_start_configuration_fails_in_its_time_limit(nao_model, monkeypatch):
     from wpg_core.ik import IKError, PrioritizedIK
-    from wpg_core.pattern import start_configuration
+    from wpg_core.pattern import PikStream, start_configuration
 
     p = load_pattern_params()
     feet = {s: np.array([f.x, f.y, 0.0, f.theta]) for s, f in initial_stance().items()}
-    t0 = time.perf_counter()
+    calls = []
+    solve = PikStream.solve
+
+    def counted(self, *args, **kwargs):
+        calls.append(1)
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(PikStream, "solve", counted)
     with pytest.raises(IKError, match="did not settle") as info:
         start_configuration(
             nao_model, PrioritizedIK(nao_model, p.ik), p, feet, p.landmark, time_limit=0.0
         )
     _one_line(info.value)
-    assert time.perf_counter() - t0 < 5.0
+    assert len(calls) == 1  # the first standing sample is already past the limit: it stops there
 
 
 def test_proxsuite_iterations_are_bounded(nao_model):
