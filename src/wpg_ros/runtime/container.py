@@ -53,7 +53,6 @@ import os
 import sys
 import threading
 import time
-import traceback
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
@@ -388,7 +387,7 @@ def run_container(
     status (0, 2 on a refused parameter, 1 on any other exception)."""
     from rclpy.signals import SignalHandlerOptions
 
-    from wpg_ros.runtime.node_base import PARAMETER_ERRORS, _profiler
+    from wpg_ros.runtime.node_base import PARAMETER_ERRORS, _profiler, report_crash
 
     rclpy.init(
         args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO
@@ -418,13 +417,7 @@ def run_container(
         print(f"parameter refused: {exc}", file=sys.stderr)
         status = 2
     except Exception as exc:
-        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        for node in nodes:
-            try:
-                node.diagnostics.update("ERROR", f"{type(exc).__name__}: {exc}")
-            except Exception:
-                pass
-        traceback.print_exc()
+        report_crash(nodes, exc)
         status = 1
     finally:
         stop.arm()

@@ -169,6 +169,19 @@ def _profiler():
 PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException, ParameterError)
 
 
+def report_crash(nodes, exc: BaseException) -> None:
+    """An unexpected exception of a node process: one line on stderr (captured by
+    processes.py), an ERROR on each node's /diagnostics if it can still send one, the
+    traceback."""
+    print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
+    for node in nodes:
+        try:
+            node.diagnostics.update("ERROR", f"{type(exc).__name__}: {exc}")
+        except Exception:
+            pass
+    traceback.print_exc()
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """``rclpy.init``, build the node, spin until Ctrl-C / SIGTERM / shutdown, clean up.
 
@@ -206,14 +219,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     except PARAMETER_ERRORS as exc:  # a bad parameter: one line, no traceback
         print(f"parameter refused: {exc}", file=sys.stderr)
         status = 2
-    except Exception as exc:  # report on stderr (captured by processes.py), then exit 1
-        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        if node is not None:
-            try:
-                node.diagnostics.update("ERROR", f"{type(exc).__name__}: {exc}")
-            except Exception:
-                pass
-        traceback.print_exc()
+    except Exception as exc:  # report, then exit 1
+        report_crash([node] if node is not None else [], exc)
         status = 1
     finally:
         stop.arm()  # cleaning up: a signal now must not interrupt close()
