@@ -75,21 +75,19 @@ def summary_from_run(run: RecordedRun, plots_dir: Path | None = None, pattern=No
     final = "/wpg/joint_commands/feedforward"
     q = np.hstack([arr("/wpg/base_pose"), arr(final if run.topic(final) else "/joint_commands")])
     ones = np.ones(n, dtype=bool)
-    s1 = StageResult(
-        com=arr("/wpg/com/reference"),
-        q=q,
-        zmp_real=arr("/wpg/zmp/real_stage1", 2),
-        iterations=np.zeros(n, int),
-        converged=ones,
-        compute_time=0.0,
-    )
-    s2 = StageResult(
-        com=arr("/wpg/com/corrected"),
-        q=q,
-        zmp_real=arr("/wpg/zmp/real", 2),
-        iterations=np.zeros(n, int),
-        converged=ones,
-        compute_time=0.0,
+    s1, s2 = (
+        StageResult(
+            com=arr(com),
+            q=q,
+            zmp_real=arr(zmp, 2),
+            iterations=np.zeros(n, int),
+            converged=ones,
+            compute_time=0.0,
+        )  # fmt: skip
+        for com, zmp in (
+            ("/wpg/com/reference", "/wpg/zmp/real_stage1"),
+            ("/wpg/com/corrected", "/wpg/zmp/real"),
+        )
     )
     feet = feet_trajectories(tl, p.swing.elevation_ratio * p.com_height, p.swing.profile)
     result = WalkResult(
