@@ -33,7 +33,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))  # wpg_testing (as bench/ros.py)
 
-from wpg_testing.procs import alive, descendants, recording, start_recorders  # noqa: E402
+from wpg_testing.procs import (  # noqa: E402
+    alive,
+    descendants,
+    recording,
+    start_recorders,
+    stop_at_random,
+)
 
 WPG = str(ROOT / ".venv/bin/wpg")
 FLOOD_SCRIPT = ROOT / "test/suite/test_recording_integrity.py"  # its ``flood`` mode
@@ -223,19 +229,7 @@ def run_floods(n: int, rng: random.Random, tmp: Path, counts: dict, parallel: in
                 if time.monotonic() > deadline or not all(p.alive() for p, _ in batch):
                     break
                 time.sleep(0.01)
-            codes = {}
-
-            def stop(p, delay, codes=codes):
-                time.sleep(delay)
-                codes[p.name] = p.stop(sigint_timeout=5.0, sigterm_timeout=3.0)
-
-            threads = [
-                threading.Thread(target=stop, args=(p, rng.uniform(0, 0.3))) for p, _ in batch
-            ]
-            for t in threads:
-                t.start()
-            for t in threads:
-                t.join()
+            codes = stop_at_random(batch, rng, 0.3)
             for p, out in batch:
                 procs.processes.remove(p)
                 counts["flood stops"] += 1

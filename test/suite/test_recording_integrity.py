@@ -157,7 +157,11 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
     import json
 
     from wpg_ros.recording.mcap_io import check_file
-    from wpg_testing.procs import recording, start_recorders  # (this file also runs as a script)
+    from wpg_testing.procs import (  # (this file also runs as a script)
+        recording,
+        start_recorders,
+        stop_at_random,
+    )
 
     env, procs = flood_graph
     rng = random.Random(20111)
@@ -195,17 +199,7 @@ def test_random_stops_under_a_flood_never_damage_the_file(flood_graph, tmp_path)
                 assert p.alive(), p.describe_exit()
             assert time.monotonic() < deadline, "a recorder did not start"
             time.sleep(0.01)
-        codes = {}
-
-        def stop(p, delay):
-            time.sleep(delay)
-            codes[p.name] = p.stop(sigint_timeout=5.0, sigterm_timeout=3.0)
-
-        threads = [threading.Thread(target=stop, args=(p, rng.uniform(0.0, 0.3))) for p, _ in batch]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
+        codes = stop_at_random(batch, rng, 0.3)
         for p, out in batch:
             procs.processes.remove(p)
             n_proc += 1

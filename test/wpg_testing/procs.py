@@ -51,3 +51,26 @@ def start_recorders(procs, outs: dict[str, Path], topics) -> list[tuple]:
 def recording(batch) -> bool:
     """Every recorder of ``batch`` ([(process, path)]) has said it is recording."""
     return all("recording" in p.output_tail() for p, _ in batch)
+
+
+def stop_at_random(batch, rng, max_delay: float) -> dict[str, int]:
+    """Stop every process of ``batch`` ([(process, path)]) at once, each after a random delay
+    in [0, ``max_delay``] s, as ProcessGroup does (SIGINT, SIGTERM after 5 s, then SIGKILL):
+    name -> exit status."""
+    import threading
+    import time
+
+    codes: dict[str, int] = {}
+
+    def stop(p, delay):
+        time.sleep(delay)
+        codes[p.name] = p.stop(sigint_timeout=5.0, sigterm_timeout=3.0)
+
+    threads = [
+        threading.Thread(target=stop, args=(p, rng.uniform(0.0, max_delay))) for p, _ in batch
+    ]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return codes
