@@ -144,8 +144,11 @@ class StabilizerStream:
 
     def set_plan(self, plan: FootstepPlan, start: int) -> None:
         """The plan being executed from sample ``start`` (/wpg/footsteps): support and phase.
-        preview_controller has checked it; here a replan (same start) or a new walk (from where
-        the last one ended: WalkSchedule's own rule)."""
+        preview_controller has checked it; here a replan (same start) or a new walk (from the
+        stance it starts at, where the robot stands)."""
+        walk = self.schedule.walk
+        if walk is None or walk.end <= start:
+            self.schedule = WalkSchedule(self.schedule.params, dict(plan.initial))
         self.schedule.set_plan(plan, start, start)
 
     def _completed(self, j: int) -> None:
